@@ -1,0 +1,4 @@
+//! `dcr`: balancing and vibration analysis of double crank-rocker engines.
+
+pub mod model;
+pub mod units;
