@@ -1,4 +1,16 @@
 //! `dcr`: balancing and vibration analysis of double crank-rocker engines.
+//!
+//! Parse at the edge ([`document`]), validate into SI domain types ([`model`]), compute
+//! the mechanism's shaking wrench ([`mechanism`]) once per profile ([`evaluation`]), and
+//! report in the paper's units ([`report`]).
 
+pub mod cli;
+pub mod document;
+pub mod evaluation;
+pub mod mechanism;
 pub mod model;
+pub mod presets;
+pub mod report;
+pub mod run;
+pub mod telemetry;
 pub mod units;

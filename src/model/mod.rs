@@ -1,5 +1,11 @@
 //! The job document: wire types (serde), their validation, and the SI domain types.
 
 pub mod domain;
+pub mod error;
+pub mod validate;
+pub mod wire;
 
 pub use domain::*;
+pub use error::{ValidationError, Violation};
+pub use validate::{BalanceSettings, Job, Limits};
+pub use wire::*;

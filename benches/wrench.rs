@@ -1,0 +1,51 @@
+//! Issue 2 speed targets: wrench precompute ≤ 5 ms, RMS table ≤ 50 µs.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use dcr::evaluation::ProfileEvaluation;
+use dcr::mechanism::{Decomposition, RmsForms};
+use dcr::model::Limits;
+use std::hint::black_box;
+
+fn preset() -> dcr::model::Job {
+    dcr::document::parse_job(
+        r#"{"preset": "paper", "kind": "analyze"}"#,
+        &Limits::default(),
+    )
+    .unwrap()
+}
+
+fn wrench(c: &mut Criterion) {
+    let job = preset();
+    c.bench_function("wrench_precompute_vs_10k_samples_4_cw", |b| {
+        b.iter(|| black_box(ProfileEvaluation::new(black_box(&job), job.vs)))
+    });
+    c.bench_function("wrench_decomposition_only_vs", |b| {
+        b.iter(|| {
+            black_box(Decomposition::compute(
+                &job.mechanism,
+                &job.counterweights,
+                &job.block.cog,
+                &job.vs,
+                job.sample_rate,
+            ))
+        })
+    });
+    let d = Decomposition::compute(
+        &job.mechanism,
+        &job.counterweights,
+        &job.block.cog,
+        &job.vs,
+        job.sample_rate,
+    );
+    c.bench_function("rms_qr_factors_only_vs", |b| {
+        b.iter(|| black_box(RmsForms::new(&d)))
+    });
+    let eval = ProfileEvaluation::new(&job, job.vs);
+    let masses = [0.5, 1.9, 0.5, 1.9];
+    c.bench_function("rms_table_from_decomposition", |b| {
+        b.iter(|| black_box(eval.rms(black_box(&masses))))
+    });
+}
+
+criterion_group!(benches, wrench);
+criterion_main!(benches);

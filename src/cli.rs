@@ -1,0 +1,111 @@
+//! The `dcr` command line: `run` a job document, print a `preset`.
+
+use crate::document;
+use crate::model::{Limits, ValidationError};
+use crate::presets;
+use clap::{Parser, Subcommand};
+use std::io::Read;
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "dcr",
+    version,
+    about = "Balancing and vibration analysis of double crank-rocker engines"
+)]
+pub struct Cli {
+    /// Log as JSON lines on stderr.
+    #[arg(long, global = true, env = "DCR_LOG_JSON")]
+    pub log_json: bool,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a job document and print the result document as JSON on stdout.
+    Run {
+        /// Path of the job document, or `-` for standard input.
+        job: PathBuf,
+        /// Pretty-print the result.
+        #[arg(long)]
+        pretty: bool,
+    },
+    /// Print a built-in preset (a complete job document).
+    Preset {
+        /// Preset name: `paper`.
+        name: String,
+    },
+}
+
+/// Why a command failed; `exit_code` tells the shell.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    #[error("{0}")]
+    Invalid(#[from] ValidationError),
+    #[error("cannot read {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("unknown preset '{0}'; known presets: paper")]
+    UnknownPreset(String),
+    #[error("cannot write the result: {0}")]
+    Write(#[from] serde_json::Error),
+}
+
+impl CliError {
+    /// 2 for input the user must fix, 1 for anything else.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Invalid(_) | CliError::UnknownPreset(_) | CliError::Read { .. } => 2,
+            CliError::Write(_) => 1,
+        }
+    }
+}
+
+fn read_input(path: &PathBuf) -> Result<String, CliError> {
+    let shown = path.display().to_string();
+    if shown == "-" {
+        let mut text = String::new();
+        std::io::stdin()
+            .read_to_string(&mut text)
+            .map_err(|source| CliError::Read {
+                path: shown,
+                source,
+            })?;
+        Ok(text)
+    } else {
+        std::fs::read_to_string(path).map_err(|source| CliError::Read {
+            path: shown,
+            source,
+        })
+    }
+}
+
+/// Executes one command, returning what goes to stdout.
+pub fn execute(command: &Command) -> Result<String, CliError> {
+    match command {
+        Command::Run { job, pretty } => {
+            let text = read_input(job)?;
+            let job = document::parse_job(&text, &Limits::default())?;
+            let span = tracing::info_span!("run", kind = ?job.kind);
+            let _guard = span.enter();
+            let started = std::time::Instant::now();
+            let result = crate::run::run(&job);
+            tracing::info!(
+                elapsed_ms = started.elapsed().as_secs_f64() * 1e3,
+                "job finished"
+            );
+            let out = if *pretty {
+                serde_json::to_string_pretty(&result)?
+            } else {
+                serde_json::to_string(&result)?
+            };
+            Ok(out)
+        }
+        Command::Preset { name } => presets::preset(name)
+            .map(|p| p.trim_end().to_string())
+            .ok_or_else(|| CliError::UnknownPreset(name.clone())),
+    }
+}

@@ -1,0 +1,68 @@
+//! One evaluation profile of a job, precomputed once: the wrench decomposition and its
+//! RMS forms. Every later question (RMS tables, objectives, traces) reads from here.
+
+use crate::mechanism::{Decomposition, RmsForms, RmsValues};
+use crate::model::{Job, SpeedProfile};
+use serde::Serialize;
+
+#[derive(Debug, Clone)]
+pub struct ProfileEvaluation {
+    pub profile: SpeedProfile,
+    pub decomposition: Decomposition,
+    pub forms: RmsForms,
+}
+
+impl ProfileEvaluation {
+    pub fn new(job: &Job, profile: SpeedProfile) -> ProfileEvaluation {
+        let decomposition = Decomposition::compute(
+            &job.mechanism,
+            &job.counterweights,
+            &job.block.cog,
+            &profile,
+            job.sample_rate,
+        );
+        let forms = RmsForms::new(&decomposition);
+        ProfileEvaluation {
+            profile,
+            decomposition,
+            forms,
+        }
+    }
+
+    /// RMS table without counterweights (μ = 0).
+    pub fn unbalanced(&self) -> RmsValues {
+        self.forms.table(&vec![0.0; self.forms.counterweights()])
+    }
+
+    pub fn rms(&self, masses: &[f64]) -> RmsValues {
+        self.forms.table(masses)
+    }
+}
+
+/// A value per evaluation profile: VS ramp and CS.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct PerProfile<T> {
+    pub vs: T,
+    pub cs: T,
+}
+
+impl<T> PerProfile<T> {
+    pub fn map<U>(&self, mut f: impl FnMut(&T) -> U) -> PerProfile<U> {
+        PerProfile {
+            vs: f(&self.vs),
+            cs: f(&self.cs),
+        }
+    }
+}
+
+/// The job's two evaluation profiles, precomputed.
+pub type Evaluations = PerProfile<ProfileEvaluation>;
+
+impl Evaluations {
+    pub fn new(job: &Job) -> Evaluations {
+        PerProfile {
+            vs: ProfileEvaluation::new(job, job.vs),
+            cs: ProfileEvaluation::new(job, job.cs),
+        }
+    }
+}

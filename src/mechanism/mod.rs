@@ -1,0 +1,14 @@
+//! Kinematics of the two crank-rockers and the shaking wrench they put on the block.
+
+pub mod bodies;
+pub mod fourbar;
+pub mod placement;
+pub mod profile;
+pub mod rms;
+pub mod wrench;
+
+pub use fourbar::FourBarState;
+pub use placement::Frame;
+pub use profile::CrankMotion;
+pub use rms::{ROWS, RmsForms, RmsValues};
+pub use wrench::{COMPONENTS, Decomposition};

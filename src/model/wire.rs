@@ -1,0 +1,358 @@
+//! The job document as it travels: serde types named exactly as SPEC §1–5 and the
+//! `paper` preset name them, with the unit in every field name. Nothing here is
+//! validated beyond its JSON type; [`super::validate`] turns it into domain types.
+
+use serde::{Deserialize, Serialize};
+
+/// A whole job document, after the preset (if any) has been merged in.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct JobDocument {
+    #[serde(default)]
+    pub kind: JobKind,
+    pub engine: EngineDto,
+    pub mechanism: MechanismDto,
+    #[serde(default)]
+    pub counterweights: Vec<CounterweightDto>,
+    #[serde(default = "default_sample_rate")]
+    pub sample_rate_hz: f64,
+    #[serde(default)]
+    pub speeds: SpeedsDto,
+    #[serde(default)]
+    pub balance: BalanceDto,
+    /// Every trace series in the result is decimated to at most this many points.
+    #[serde(default = "default_max_points")]
+    pub max_points: usize,
+}
+
+pub fn default_sample_rate() -> f64 {
+    10_000.0
+}
+
+pub fn default_max_points() -> usize {
+    1000
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JobKind {
+    /// Optimise the counterweight masses, then analyse.
+    #[default]
+    Balance,
+    /// Analyse with the given `counterweights[].mass_kg`.
+    Analyze,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EngineDto {
+    pub mass_kg: f64,
+    #[serde(default)]
+    pub cog_mm: [f64; 3],
+    pub inertia_kg_mm2: InertiaDto,
+    pub mounts: Vec<MountDto>,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct InertiaDto {
+    pub xx: f64,
+    pub yy: f64,
+    pub zz: f64,
+    #[serde(default)]
+    pub xy: f64,
+    #[serde(default)]
+    pub yz: f64,
+    #[serde(default)]
+    pub zx: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountDto {
+    pub position_mm: [f64; 3],
+    pub stiffness_n_per_mm: [f64; 3],
+    pub damping_n_s_per_mm: [f64; 3],
+    #[serde(default)]
+    pub orientation_deg: [f64; 3],
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MechanismDto {
+    pub crank_mm: f64,
+    pub coupler_mm: f64,
+    pub rocker_mm: f64,
+    pub rocker_joint_mm: f64,
+    pub ground_mm: f64,
+    pub plane_spacing_mm: f64,
+    #[serde(default)]
+    pub branch: BranchDto,
+    #[serde(default)]
+    pub layout: LayoutDto,
+    #[serde(default)]
+    pub orientation_deg: [f64; 3],
+    pub links: LinksDto,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BranchDto {
+    #[default]
+    Open,
+    Crossed,
+}
+
+/// `layout`: a preset name or a list of placements.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum LayoutDto {
+    Preset(LayoutPreset),
+    Placements(Vec<PlacementDto>),
+}
+
+impl Default for LayoutDto {
+    fn default() -> Self {
+        LayoutDto::Preset(LayoutPreset::Twin180)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+pub enum LayoutPreset {
+    #[serde(rename = "twin_180")]
+    Twin180,
+    #[serde(rename = "mirrored")]
+    Mirrored,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlacementDto {
+    #[serde(default)]
+    pub origin_mm: [f64; 2],
+    #[serde(default)]
+    pub rotation_deg: f64,
+    #[serde(default)]
+    pub mirror: bool,
+    #[serde(default)]
+    pub z_mm: PlanesDto,
+    #[serde(default)]
+    pub phase_deg: f64,
+}
+
+/// `z_mm`: one plane for the whole mechanism or one per link.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum PlanesDto {
+    Uniform(f64),
+    PerLink {
+        crank: f64,
+        coupler: f64,
+        rocker: f64,
+    },
+}
+
+impl Default for PlanesDto {
+    fn default() -> Self {
+        PlanesDto::Uniform(0.0)
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinksDto {
+    pub crank: LinkDto,
+    pub coupler: LinkDto,
+    pub rocker: LinkDto,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkDto {
+    pub mass_kg: f64,
+    pub cog_mm: [f64; 2],
+    pub inertia_kg_mm2: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CounterweightDto {
+    pub name: String,
+    pub mechanism: i64,
+    pub link: String,
+    pub radius_mm: f64,
+    pub angle_deg: f64,
+    #[serde(default = "default_min_kg")]
+    pub min_kg: f64,
+    #[serde(default = "default_max_kg")]
+    pub max_kg: f64,
+    #[serde(default = "default_initial_kg")]
+    pub initial_kg: f64,
+    /// Fixed mass for `analyze` jobs; defaults to `initial_kg`.
+    #[serde(default)]
+    pub mass_kg: Option<f64>,
+}
+
+fn default_min_kg() -> f64 {
+    0.01
+}
+
+fn default_max_kg() -> f64 {
+    10.0
+}
+
+fn default_initial_kg() -> f64 {
+    2.0
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedsDto {
+    #[serde(default)]
+    pub vs: VsDto,
+    #[serde(default)]
+    pub cs: CsDto,
+}
+
+/// Variable-speed ramp (paper eq. 31).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct VsDto {
+    #[serde(default)]
+    pub from_rpm: f64,
+    #[serde(default = "default_to_rpm")]
+    pub to_rpm: f64,
+    #[serde(default = "default_ramp_s")]
+    pub ramp_s: f64,
+    #[serde(default)]
+    pub hold_s: f64,
+}
+
+fn default_to_rpm() -> f64 {
+    5000.0
+}
+
+fn default_ramp_s() -> f64 {
+    1.0
+}
+
+impl Default for VsDto {
+    fn default() -> Self {
+        VsDto {
+            from_rpm: 0.0,
+            to_rpm: default_to_rpm(),
+            ramp_s: default_ramp_s(),
+            hold_s: 0.0,
+        }
+    }
+}
+
+/// Constant speed.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CsDto {
+    #[serde(default = "default_cs_rpm")]
+    pub rpm: f64,
+    #[serde(default = "default_revolutions")]
+    pub revolutions: f64,
+}
+
+fn default_cs_rpm() -> f64 {
+    2000.0
+}
+
+fn default_revolutions() -> f64 {
+    10.0
+}
+
+impl Default for CsDto {
+    fn default() -> Self {
+        CsDto {
+            rpm: default_cs_rpm(),
+            revolutions: default_revolutions(),
+        }
+    }
+}
+
+/// `balance`: what to optimise and how (SPEC §3).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BalanceDto {
+    #[serde(default)]
+    pub mode: ModeDto,
+    #[serde(default)]
+    pub solver: SolverDto,
+    #[serde(default)]
+    pub objective: ObjectiveDto,
+    #[serde(default)]
+    pub compare: bool,
+    #[serde(default)]
+    pub max_iters: Option<u64>,
+    #[serde(default)]
+    pub tolerance: Option<f64>,
+    #[serde(default)]
+    pub swarm_size: Option<usize>,
+    #[serde(default)]
+    pub seed: u64,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeDto {
+    #[default]
+    Vs,
+    Cs,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverDto {
+    #[default]
+    NelderMead,
+    ParticleSwarm,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveDto {
+    #[serde(default)]
+    pub metric: MetricDto,
+    #[serde(default)]
+    pub normalize: NormalizeDto,
+    #[serde(default = "half")]
+    pub force_weight: f64,
+    #[serde(default = "half")]
+    pub moment_weight: f64,
+}
+
+fn half() -> f64 {
+    0.5
+}
+
+impl Default for ObjectiveDto {
+    fn default() -> Self {
+        ObjectiveDto {
+            metric: MetricDto::default(),
+            normalize: NormalizeDto::default(),
+            force_weight: half(),
+            moment_weight: half(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MetricDto {
+    #[default]
+    Rms,
+    Mean,
+    Peak,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalizeDto {
+    #[default]
+    Unbalanced,
+    None,
+}
