@@ -52,6 +52,8 @@ pub enum CliError {
     UnknownPreset(String),
     #[error("cannot write the result: {0}")]
     Write(#[from] serde_json::Error),
+    #[error("{0}")]
+    Solve(#[from] crate::balancing::SolveError),
 }
 
 impl CliError {
@@ -59,7 +61,7 @@ impl CliError {
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Invalid(_) | CliError::UnknownPreset(_) | CliError::Read { .. } => 2,
-            CliError::Write(_) => 1,
+            CliError::Write(_) | CliError::Solve(_) => 1,
         }
     }
 }
@@ -92,7 +94,7 @@ pub fn execute(command: &Command) -> Result<String, CliError> {
             let span = tracing::info_span!("run", kind = ?job.kind);
             let _guard = span.enter();
             let started = std::time::Instant::now();
-            let result = crate::run::run(&job);
+            let result = crate::run::run(&job, &crate::balancing::Control::default())?;
             tracing::info!(
                 elapsed_ms = started.elapsed().as_secs_f64() * 1e3,
                 "job finished"

@@ -1,10 +1,11 @@
 //! The result document (SPEC §5 table): the paths portal code reads. Units are those of
 //! the paper's tables: forces in N, moments in N·mm, time in s.
 
+use crate::balancing::SolverReport;
 pub use crate::evaluation::PerProfile;
 use crate::evaluation::ProfileEvaluation;
 use crate::mechanism::{ROWS, RmsValues};
-use crate::model::JobKind;
+use crate::model::{JobKind, MetricDto, ModeDto, NormalizeDto};
 use crate::units::NMM_PER_NM;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -144,4 +145,66 @@ pub struct ResultDocument {
     pub profiles: PerProfile<ProfileInfo>,
     pub rms: PerProfile<RmsTable>,
     pub traces: PerProfile<Traces>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub balance: Option<BalanceSection>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub comparison: Option<Comparison>,
+}
+
+/// Table 2 row, plus the certified optimum's mass for the same counterweight.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct CounterweightBounds {
+    pub name: String,
+    pub min_kg: f64,
+    pub initial_kg: f64,
+    pub max_kg: f64,
+    pub optimized_kg: f64,
+    pub certified_kg: f64,
+}
+
+/// The objective at the points that matter. `gap` is the solver's relative distance to
+/// the certified optimum; the true optimum lies in [lower_bound, certified_optimum].
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ObjectiveReport {
+    pub metric: MetricDto,
+    pub normalize: NormalizeDto,
+    pub force_weight: f64,
+    pub moment_weight: f64,
+    /// F_ref (N) and T_ref (N·m) divided by, 1 without normalisation.
+    pub force_reference: f64,
+    pub moment_reference: f64,
+    pub unbalanced: f64,
+    pub initial: f64,
+    pub optimized: f64,
+    pub certified_optimum: f64,
+    pub lower_bound: f64,
+    pub gap: f64,
+    pub certificate_iterations: usize,
+}
+
+/// `balance`: Table 2, the objective and the solver report of one optimisation.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct BalanceSection {
+    pub mode: ModeDto,
+    pub counterweights: Vec<CounterweightBounds>,
+    pub objective: ObjectiveReport,
+    pub solver: SolverReport,
+}
+
+/// One Table 3 cell group.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct ComparisonRow {
+    pub cs_optimized: f64,
+    pub vs_optimized: f64,
+    /// (CS − VS)/CS·100; null where the CS value is zero.
+    pub diff_pct: Option<f64>,
+}
+
+/// `comparison` with `compare: true`: Table 3 per evaluation profile, and both
+/// optimisations in full.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Comparison {
+    pub vs: BTreeMap<&'static str, ComparisonRow>,
+    pub cs: BTreeMap<&'static str, ComparisonRow>,
+    pub balance: PerProfile<BalanceSection>,
 }

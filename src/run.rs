@@ -1,25 +1,169 @@
 //! Runs a validated job to its result document.
 
-use crate::evaluation::Evaluations;
-use crate::model::Job;
-use crate::report::{self, CounterweightMass, ProfileInfo, ResultDocument};
+use crate::balancing::{self, Bounds, Control, Objective, SolveError};
+use crate::evaluation::{Evaluations, PerProfile, ProfileEvaluation};
+use crate::model::{Job, JobKind, ModeDto};
+use crate::report::{
+    self, BalanceSection, ComparisonRow, CounterweightBounds, CounterweightMass, ObjectiveReport,
+    ProfileInfo, ResultDocument,
+};
+use std::collections::BTreeMap;
 
-/// The `analyze` computation: the given counterweight masses on both profiles.
-pub fn run(job: &Job) -> ResultDocument {
+/// An optimisation over one mode's profile and what it is checked against.
+struct Optimised {
+    masses: Vec<f64>,
+    section: BalanceSection,
+}
+
+fn optimise(
+    job: &Job,
+    eval: &ProfileEvaluation,
+    mode: ModeDto,
+    control: &Control,
+) -> Result<Optimised, SolveError> {
+    let settings = &job.balance;
+    let objective = Objective::new(eval, settings);
+    let bounds = Bounds {
+        lower: job.counterweights.iter().map(|c| c.min).collect(),
+        upper: job.counterweights.iter().map(|c| c.max).collect(),
+    };
+    let initial: Vec<f64> = job.counterweights.iter().map(|c| c.initial).collect();
+    let solver = balancing::solve(&objective, &bounds, &initial, settings, control)?;
+    let certified = balancing::certified_optimum(&objective, &bounds, &initial);
+    let unbalanced = objective.value(&vec![0.0; initial.len()]);
+    let optimized = objective.value(&solver.masses);
+    // Relative to the optimum; an objective that balances to zero has no relative scale,
+    // so its gap is taken relative to the unbalanced value instead.
+    let denominator = if certified.value > 1e-12 * unbalanced {
+        certified.value
+    } else {
+        unbalanced.max(f64::MIN_POSITIVE)
+    };
+    let section = BalanceSection {
+        mode,
+        counterweights: job
+            .counterweights
+            .iter()
+            .zip(&solver.masses)
+            .zip(&certified.masses)
+            .map(|((c, m), cert)| CounterweightBounds {
+                name: c.name.clone(),
+                min_kg: c.min,
+                initial_kg: c.initial,
+                max_kg: c.max,
+                optimized_kg: *m,
+                certified_kg: *cert,
+            })
+            .collect(),
+        objective: ObjectiveReport {
+            metric: settings.metric,
+            normalize: settings.normalize,
+            force_weight: settings.force_weight,
+            moment_weight: settings.moment_weight,
+            force_reference: objective.references[0],
+            moment_reference: objective.references[1],
+            unbalanced,
+            initial: objective.value(&initial),
+            optimized,
+            certified_optimum: certified.value,
+            lower_bound: certified.lower_bound,
+            gap: (optimized - certified.value) / denominator,
+            certificate_iterations: certified.iterations,
+        },
+        solver,
+    };
+    Ok(Optimised {
+        masses: section.solver.masses.clone(),
+        section,
+    })
+}
+
+fn eval_of(evals: &Evaluations, mode: ModeDto) -> &ProfileEvaluation {
+    match mode {
+        ModeDto::Vs => &evals.vs,
+        ModeDto::Cs => &evals.cs,
+    }
+}
+
+/// `analyze` evaluates the given masses; `balance` optimises them first (and with
+/// `compare` in the other mode too). Stops early with `SolveError::Cancelled`.
+pub fn run(job: &Job, control: &Control) -> Result<ResultDocument, SolveError> {
     let evals = Evaluations::new(job);
-    let masses: Vec<f64> = job.counterweights.iter().map(|c| c.mass).collect();
-    ResultDocument {
+    let (masses, balance, comparison) = match job.kind {
+        JobKind::Analyze => (
+            job.counterweights.iter().map(|c| c.mass).collect(),
+            None,
+            None,
+        ),
+        JobKind::Balance => {
+            let mode = job.balance.mode;
+            let main = optimise(job, eval_of(&evals, mode), mode, control)?;
+            let comparison = if job.balance.compare {
+                let other_mode = match mode {
+                    ModeDto::Vs => ModeDto::Cs,
+                    ModeDto::Cs => ModeDto::Vs,
+                };
+                let other = optimise(job, eval_of(&evals, other_mode), other_mode, control)?;
+                let (vs, cs) = match mode {
+                    ModeDto::Vs => (&main, &other),
+                    ModeDto::Cs => (&other, &main),
+                };
+                Some(comparison(&evals, vs, cs))
+            } else {
+                None
+            };
+            (main.masses.clone(), Some(main.section), comparison)
+        }
+    };
+    Ok(ResultDocument {
         kind: job.kind,
         counterweights: job
             .counterweights
             .iter()
-            .map(|c| CounterweightMass {
+            .zip(&masses)
+            .map(|(c, m)| CounterweightMass {
                 name: c.name.clone(),
-                mass_kg: c.mass,
+                mass_kg: *m,
             })
             .collect(),
         profiles: evals.map(ProfileInfo::of),
         rms: evals.map(|e| report::rms_table(&e.unbalanced(), &e.rms(&masses))),
         traces: evals.map(|e| report::traces(e, &masses, job.max_points)),
+        balance,
+        comparison,
+    })
+}
+
+/// Table 3: per evaluation profile and component, the RMS with the CS-optimised and
+/// the VS-optimised masses and Diff % = (CS − VS)/CS·100 (paper eq. 32).
+fn comparison(evals: &Evaluations, vs: &Optimised, cs: &Optimised) -> report::Comparison {
+    let table = |e: &ProfileEvaluation| -> BTreeMap<&'static str, ComparisonRow> {
+        let (c, v) = (
+            report::report_units(&e.rms(&cs.masses)),
+            report::report_units(&e.rms(&vs.masses)),
+        );
+        crate::mechanism::ROWS
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                let scale = if i < 3 || i == 6 { c[6] } else { c[7] };
+                (
+                    *name,
+                    ComparisonRow {
+                        cs_optimized: c[i],
+                        vs_optimized: v[i],
+                        diff_pct: report::reduction_pct(c[i], v[i], scale),
+                    },
+                )
+            })
+            .collect()
+    };
+    report::Comparison {
+        vs: table(&evals.vs),
+        cs: table(&evals.cs),
+        balance: PerProfile {
+            vs: vs.section.clone(),
+            cs: cs.section.clone(),
+        },
     }
 }

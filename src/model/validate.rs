@@ -48,6 +48,8 @@ pub struct BalanceSettings {
     pub tolerance: f64,
     pub swarm_size: usize,
     pub seed: u64,
+    /// Polish a particle swarm's best point with Nelder–Mead.
+    pub polish: bool,
 }
 
 pub const DEFAULT_NELDER_MEAD_ITERS: u64 = 2_000;
@@ -549,5 +551,6 @@ fn check_balance(ck: &mut Checker, b: &BalanceDto, limits: &Limits) -> BalanceSe
         tolerance,
         swarm_size,
         seed: b.seed,
+        polish: b.polish,
     }
 }

@@ -275,7 +275,7 @@ impl Default for CsDto {
 }
 
 /// `balance`: what to optimise and how (SPEC §3).
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct BalanceDto {
     #[serde(default)]
@@ -294,6 +294,29 @@ pub struct BalanceDto {
     pub swarm_size: Option<usize>,
     #[serde(default)]
     pub seed: u64,
+    /// Polish a particle swarm's result with Nelder–Mead (ignored by `nelder_mead`).
+    #[serde(default = "yes")]
+    pub polish: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for BalanceDto {
+    fn default() -> Self {
+        BalanceDto {
+            mode: ModeDto::default(),
+            solver: SolverDto::default(),
+            objective: ObjectiveDto::default(),
+            compare: false,
+            max_iters: None,
+            tolerance: None,
+            swarm_size: None,
+            seed: 0,
+            polish: true,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]

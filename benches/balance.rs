@@ -1,0 +1,80 @@
+//! Issue 3 speed targets: a full VS balancing job end to end (parse, precompute,
+//! optimise, certify, report, serialise) ≤ 20 ms with Nelder–Mead and ≤ 50 ms with a
+//! 40 × 200 particle swarm; and the ratio against re-simulating the mechanism for every
+//! objective evaluation.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use dcr::balancing::ablation::ResimulatedRms;
+use dcr::balancing::{Bounds, Control, Objective, solve};
+use dcr::evaluation::ProfileEvaluation;
+use dcr::model::Limits;
+use std::hint::black_box;
+use std::time::Duration;
+
+fn job_text(solver: &str) -> String {
+    format!(
+        r#"{{"preset": "paper", "balance": {{"mode": "vs", "solver": "{solver}", "swarm_size": 40, "max_iters": 200}}}}"#
+    )
+}
+
+fn end_to_end(c: &mut Criterion) {
+    for (name, text) in [
+        (
+            "balance_job_vs_nelder_mead_end_to_end",
+            r#"{"preset": "paper", "balance": {"mode": "vs"}}"#.to_string(),
+        ),
+        (
+            "balance_job_vs_particle_swarm_40x200_end_to_end",
+            job_text("particle_swarm"),
+        ),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let job = dcr::document::parse_job(black_box(&text), &Limits::default()).unwrap();
+                let doc = dcr::run::run(&job, &Control::default()).unwrap();
+                black_box(serde_json::to_string(&doc).unwrap())
+            })
+        });
+    }
+}
+
+fn ablation(c: &mut Criterion) {
+    let job = dcr::document::parse_job(r#"{"preset": "paper"}"#, &Limits::default()).unwrap();
+    let bounds = Bounds {
+        lower: vec![0.01; 4],
+        upper: vec![10.0; 4],
+    };
+    let initial = [2.0; 4];
+    let mut group = c.benchmark_group("nelder_mead_solve_vs");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(20));
+    group.bench_function("precomputed_forms", |b| {
+        b.iter(|| {
+            let eval = ProfileEvaluation::new(&job, job.vs);
+            let objective = Objective::new(&eval, &job.balance);
+            black_box(
+                solve(
+                    &objective,
+                    &bounds,
+                    &initial,
+                    &job.balance,
+                    &Control::default(),
+                )
+                .unwrap(),
+            )
+        })
+    });
+    let eval = ProfileEvaluation::new(&job, job.vs);
+    let objective = Objective::new(&eval, &job.balance);
+    let slow = ResimulatedRms::new(&job, job.vs, &objective, 1.0);
+    group.bench_function("resimulated_per_evaluation", |b| {
+        b.iter(|| {
+            black_box(solve(&slow, &bounds, &initial, &job.balance, &Control::default()).unwrap())
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, end_to_end, ablation);
+criterion_main!(benches);

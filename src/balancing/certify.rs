@@ -1,0 +1,477 @@
+//! The certified optimum over the box (SPEC §3): a deterministic method, independent of
+//! the argmin solvers, with a duality certificate.
+//!
+//! f(μ) = Σ_g w_g · agg_k |r_gk(μ)|, r_gk = b_gk + A_gk μ, is convex. It is minimised by
+//! projected Newton (Bertsekas 1982) on a smoothed f_ε — |r| → √(|r|² + ε²) and, for
+//! `peak`, max → τ·log Σ exp(·/τ) — with ε and τ driven to ~1e-14 of the objective's
+//! scale by continuation, each stage warm-started from the last.
+//!
+//! Certificate: f(μ) = max over dual vectors y with |y_gk| ≤ w_g (Σ_k |y_gk| ≤ w_g for a
+//! max) of Σ y·r(μ), so for any such y and every μ' in the box
+//!   f(μ') ≥ Σ y·b + Σ_j min(c_j lo_j, c_j hi_j),  c = Σ A_gkᵀ y_gk.
+//! The y of the smoothed gradient at the final point gives a lower bound L; the true
+//! optimum lies in [L, f(μ*)], and `gap = f(μ*) − L` is what "certified" means here.
+
+use super::objective::{Aggregate, Group, Objective};
+use nalgebra::{DMatrix, DVector};
+
+/// The box [lo_j, hi_j] of the counterweight masses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bounds {
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+}
+
+impl Bounds {
+    pub fn project(&self, x: &mut [f64]) {
+        for ((v, lo), hi) in x.iter_mut().zip(&self.lower).zip(&self.upper) {
+            *v = v.clamp(*lo, *hi);
+        }
+    }
+
+    pub fn dim(&self) -> usize {
+        self.lower.len()
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Certified {
+    pub masses: Vec<f64>,
+    /// f at `masses`: an upper bound on the optimum.
+    pub value: f64,
+    /// The duality lower bound: the optimum is in [lower_bound, value].
+    pub lower_bound: f64,
+    /// Newton iterations over all continuation stages.
+    pub iterations: usize,
+}
+
+/// Smoothed value, gradient and Hessian of one group, plus its dual lower-bound parts.
+struct GroupModel {
+    value: f64,
+    grad: DVector<f64>,
+    hess: DMatrix<f64>,
+    /// Σ y·b and c = Σ Aᵀy for the certificate.
+    dual_offset: f64,
+    dual_slope: DVector<f64>,
+}
+
+/// Per-block smoothed norm s = √(|r|² + ε²), its gradient Aᵀr/s and Hessian
+/// Aᵀ(I/s − r rᵀ/s³)A, evaluated on demand.
+fn block_terms(
+    g: &Group,
+    k: usize,
+    masses: &[f64],
+    eps: f64,
+    r: &mut [f64],
+) -> (f64, DVector<f64>, DMatrix<f64>) {
+    let j = g.bases - 1;
+    g.residual_into(k, masses, r);
+    let s = (r.iter().map(|x| x * x).sum::<f64>() + eps * eps).sqrt();
+    let m = g.block(k);
+    let a = DMatrix::from_fn(g.dim, j, |i, c| m[i * g.bases + c + 1]);
+    let rv = DVector::from_column_slice(r);
+    let atr = a.transpose() * &rv;
+    let grad = &atr / s;
+    let hess = if s > 0.0 {
+        (a.transpose() * &a) / s - (&atr * atr.transpose()) / (s * s * s)
+    } else {
+        DMatrix::zeros(j, j)
+    };
+    (s, grad, hess)
+}
+
+fn block_offset(g: &Group, k: usize, r: &[f64]) -> f64 {
+    // Σ_i r_i b_i with b the block's first column, for y ∝ r.
+    let m = g.block(k);
+    r.iter()
+        .enumerate()
+        .map(|(i, ri)| ri * m[i * g.bases])
+        .sum()
+}
+
+fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
+    let j = g.bases - 1;
+    let mut r = vec![0.0; g.dim];
+    let mut model = GroupModel {
+        value: 0.0,
+        grad: DVector::zeros(j),
+        hess: DMatrix::zeros(j, j),
+        dual_offset: 0.0,
+        dual_slope: DVector::zeros(j),
+    };
+    if g.weight == 0.0 {
+        return model;
+    }
+    let w = g.weight;
+    match g.aggregate {
+        Aggregate::Sum => {
+            for k in 0..g.count() {
+                let (s, grad, hess) = block_terms(g, k, masses, eps, &mut r);
+                model.value += w * s;
+                model.grad += &grad * w;
+                model.hess += hess * w;
+                // y = w r / s: inside the ball |y| ≤ w.
+                model.dual_offset += w * block_offset(g, k, &r) / s.max(f64::MIN_POSITIVE);
+                model.dual_slope += grad * w;
+            }
+        }
+        Aggregate::Max => {
+            let terms: Vec<_> = (0..g.count())
+                .map(|k| {
+                    let t = block_terms(g, k, masses, eps, &mut r);
+                    let off = block_offset(g, k, &r) / t.0.max(f64::MIN_POSITIVE);
+                    (t, off)
+                })
+                .collect();
+            let top = terms
+                .iter()
+                .map(|((s, _, _), _)| *s)
+                .fold(f64::MIN, f64::max);
+            let weights: Vec<f64> = terms
+                .iter()
+                .map(|((s, _, _), _)| ((s - top) / tau).exp())
+                .collect();
+            let total: f64 = weights.iter().sum();
+            let mut mean_grad = DVector::zeros(j);
+            for (((_, grad, hess), off), p) in terms.iter().zip(&weights) {
+                let p = p / total;
+                mean_grad += grad * p;
+                model.hess += hess * (w * p);
+                model.hess += (grad * grad.transpose()) * (w * p / tau);
+                // y_k = w π_k r_k / s_k: Σ_k |y_k| ≤ w.
+                model.dual_offset += w * p * off;
+            }
+            model.hess -= (&mean_grad * mean_grad.transpose()) * (w / tau);
+            model.value = w * (top + tau * total.ln());
+            model.grad = &mean_grad * w;
+            model.dual_slope = mean_grad * w;
+        }
+    }
+    model
+}
+
+struct Model {
+    value: f64,
+    grad: DVector<f64>,
+    hess: DMatrix<f64>,
+    lower_bound: f64,
+}
+
+fn model(
+    obj: &Objective,
+    bounds: &Bounds,
+    masses: &[f64],
+    eps: &[f64; 2],
+    tau: &[f64; 2],
+) -> Model {
+    let j = bounds.dim();
+    let mut out = Model {
+        value: 0.0,
+        grad: DVector::zeros(j),
+        hess: DMatrix::zeros(j, j),
+        lower_bound: 0.0,
+    };
+    let mut offset = 0.0;
+    let mut slope = DVector::zeros(j);
+    for (i, g) in obj.groups.iter().enumerate() {
+        let m = group_model(g, masses, eps[i], tau[i]);
+        out.value += m.value;
+        out.grad += m.grad;
+        out.hess += m.hess;
+        offset += m.dual_offset;
+        slope += m.dual_slope;
+    }
+    out.lower_bound = offset
+        + slope
+            .iter()
+            .zip(bounds.lower.iter().zip(&bounds.upper))
+            .map(|(c, (lo, hi))| (c * lo).min(c * hi))
+            .sum::<f64>();
+    out
+}
+
+/// Projected Newton on the smoothed objective from `start`, at most `max_iters` steps.
+fn projected_newton(
+    obj: &Objective,
+    bounds: &Bounds,
+    start: Vec<f64>,
+    eps: &[f64; 2],
+    tau: &[f64; 2],
+    max_iters: usize,
+) -> (Vec<f64>, usize) {
+    let j = bounds.dim();
+    let mut x = start;
+    let mut iters = 0;
+    for _ in 0..max_iters {
+        iters += 1;
+        let m = model(obj, bounds, &x, eps, tau);
+        // Bound-active variables whose gradient pushes outward stay fixed this step.
+        let active: Vec<bool> = (0..j)
+            .map(|i| {
+                let span = (bounds.upper[i] - bounds.lower[i]).max(1e-300);
+                let at_lo = x[i] - bounds.lower[i] <= 1e-12 * span && m.grad[i] > 0.0;
+                let at_hi = bounds.upper[i] - x[i] <= 1e-12 * span && m.grad[i] < 0.0;
+                at_lo || at_hi || bounds.upper[i] <= bounds.lower[i]
+            })
+            .collect();
+        let free: Vec<usize> = (0..j).filter(|i| !active[*i]).collect();
+        if free.is_empty() {
+            break;
+        }
+        let hf = DMatrix::from_fn(free.len(), free.len(), |a, b| m.hess[(free[a], free[b])]);
+        let gf = DVector::from_fn(free.len(), |a, _| m.grad[free[a]]);
+        let scale = hf.diagonal().amax().max(1e-300);
+        let step = (0..8)
+            .find_map(|k| {
+                let damping = if k == 0 {
+                    0.0
+                } else {
+                    scale * 10f64.powi(k - 12)
+                };
+                let mut h = hf.clone();
+                for d in 0..free.len() {
+                    h[(d, d)] += damping;
+                }
+                h.cholesky().map(|c| -c.solve(&gf))
+            })
+            .unwrap_or_else(|| -&gf / scale);
+        // Armijo search along the projection arc.
+        let mut t = 1.0;
+        let mut accepted = None;
+        for _ in 0..60 {
+            let mut trial = x.clone();
+            for (a, &i) in free.iter().enumerate() {
+                trial[i] += t * step[a];
+            }
+            bounds.project(&mut trial);
+            let decrease: f64 = (0..j).map(|i| m.grad[i] * (trial[i] - x[i])).sum();
+            let value = model(obj, bounds, &trial, eps, tau).value;
+            if value <= m.value + 1e-4 * decrease || value <= m.value && decrease.abs() < 1e-30 {
+                accepted = Some(trial);
+                break;
+            }
+            t *= 0.5;
+        }
+        let Some(next) = accepted else { break };
+        let moved = next
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let span = bounds
+            .upper
+            .iter()
+            .zip(&bounds.lower)
+            .map(|(a, b)| a - b)
+            .fold(0.0, f64::max);
+        x = next;
+        if moved <= 1e-15 * span.max(1e-300) {
+            break;
+        }
+    }
+    (x, iters)
+}
+
+/// The certified minimiser of `obj` over `bounds`, from `start` (e.g. the initial masses).
+pub fn certified_optimum(obj: &Objective, bounds: &Bounds, start: &[f64]) -> Certified {
+    let mut x = start.to_vec();
+    bounds.project(&mut x);
+    // Smoothing scales from the objective at the start: one group's value there.
+    let scale: [f64; 2] = std::array::from_fn(|i| {
+        let g = &obj.groups[i];
+        let typical = match g.aggregate {
+            Aggregate::Sum => g.metric(&x) / g.count().max(1) as f64,
+            Aggregate::Max => g.metric(&x),
+        };
+        typical.max(f64::MIN_POSITIVE)
+    });
+    let mut iterations = 0;
+    let mut lower_bound = f64::MIN;
+    for stage in 1..=7 {
+        let eps = scale.map(|s| s * 10f64.powi(-2 * stage));
+        // The soft-max temperature of `peak` follows the same schedule as ε.
+        let (next, n) = projected_newton(obj, bounds, x, &eps, &eps, 100);
+        x = next;
+        iterations += n;
+        // Every stage's dual vectors give a valid bound; rounding limits the late
+        // stages (curvature 1/ε meets residual noise), so keep the best.
+        let m = model(obj, bounds, &x, &eps, &eps);
+        lower_bound = lower_bound.max(m.lower_bound);
+        tracing::debug!(
+            stage,
+            newton_steps = n,
+            value = m.value,
+            lower_bound = m.lower_bound,
+            "certificate stage"
+        );
+    }
+    snap_to_kink(obj, bounds, &mut x);
+    let value = obj.value(&x);
+    let kink = kink_dual_bound(obj, bounds, &x);
+    tracing::debug!(kink, value, "kink dual bound");
+    lower_bound = lower_bound.max(kink);
+    Certified {
+        value,
+        lower_bound: lower_bound.min(value),
+        masses: x,
+        iterations,
+    }
+}
+
+/// Smoothing leaves a kinked residual at ~ε instead of 0, and its 1/ε curvature drowns
+/// the gradient along the kink in rounding. So for a single-block group whose residual
+/// is nearly zero: the least-norm step δ = −A⁺r zeroes it (the residual is affine), then
+/// Newton on the remaining groups over the null space of A (where it stays zero) finds
+/// the optimum along the kink. Each move is kept only if f drops.
+fn snap_to_kink(obj: &Objective, bounds: &Bounds, x: &mut Vec<f64>) {
+    let j = bounds.dim();
+    let zero = vec![0.0; j];
+    for (gi, g) in obj.groups.iter().enumerate() {
+        if g.weight == 0.0 || g.count() != 1 {
+            continue;
+        }
+        let mut r = vec![0.0; g.dim];
+        g.residual_into(0, x, &mut r);
+        let norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm > 1e-6 * g.metric(&zero) {
+            continue;
+        }
+        let free = free_variables(bounds, x);
+        let m = g.block(0);
+        let a = DMatrix::from_fn(g.dim, free.len(), |row, c| m[row * g.bases + free[c] + 1]);
+        let svd = a.svd(true, true);
+        if let Ok(step) = svd.solve(
+            &DVector::from_column_slice(&r),
+            1e-10 * svd.singular_values.amax(),
+        ) {
+            let mut trial = x.clone();
+            for (c, &i) in free.iter().enumerate() {
+                trial[i] -= step[c];
+            }
+            bounds.project(&mut trial);
+            if obj.value(&trial) <= obj.value(x) {
+                *x = trial;
+            }
+        }
+        // Null space of A on the free variables: the directions along the kink.
+        let (Some(v_t), top) = (svd.v_t.as_ref(), svd.singular_values.amax()) else {
+            continue;
+        };
+        let null: Vec<DVector<f64>> = (0..free.len())
+            .filter(|&k| k >= svd.singular_values.len() || svd.singular_values[k] <= 1e-10 * top)
+            .filter(|&k| k < v_t.nrows())
+            .map(|k| v_t.row(k).transpose())
+            .collect();
+        if null.is_empty() {
+            continue;
+        }
+        let basis = DMatrix::from_fn(j, null.len(), |i, c| {
+            free.iter()
+                .position(|&f| f == i)
+                .map_or(0.0, |a| null[c][a])
+        });
+        for _ in 0..50 {
+            let (mut grad, mut hess) = (DVector::zeros(j), DMatrix::zeros(j, j));
+            for (hi, h) in obj.groups.iter().enumerate() {
+                if hi == gi || h.weight == 0.0 {
+                    continue;
+                }
+                let mut rr = vec![0.0; h.dim];
+                for k in 0..h.count() {
+                    let (_, gk, hk) = block_terms(h, k, x, 0.0, &mut rr);
+                    grad += gk * h.weight;
+                    hess += hk * h.weight;
+                }
+            }
+            let reduced_h = basis.transpose() * &hess * &basis;
+            let reduced_g = basis.transpose() * &grad;
+            let Some(chol) = reduced_h.cholesky() else {
+                break;
+            };
+            let dz = -chol.solve(&reduced_g);
+            let mut trial: Vec<f64> = (DVector::from_column_slice(x) + &basis * dz)
+                .iter()
+                .copied()
+                .collect();
+            bounds.project(&mut trial);
+            let (now, next) = (obj.value(x), obj.value(&trial));
+            if next >= now {
+                break;
+            }
+            *x = trial;
+            if now - next <= 1e-16 * now {
+                break;
+            }
+        }
+    }
+}
+
+/// Variables strictly inside their bounds.
+fn free_variables(bounds: &Bounds, x: &[f64]) -> Vec<usize> {
+    let span = |i: usize| (bounds.upper[i] - bounds.lower[i]).max(1e-300);
+    (0..bounds.dim())
+        .filter(|&i| {
+            x[i] - bounds.lower[i] > 1e-9 * span(i) && bounds.upper[i] - x[i] > 1e-9 * span(i)
+        })
+        .collect()
+}
+
+/// A single-block group (`rms`) whose residual vanishes at the optimum sits on a kink:
+/// its smoothed dual y = w r/√(|r|² + ε²) is then set by rounding. The right multiplier
+/// makes the free gradient vanish, A_Fᵀ y_F = −Σ_other A_gᵀ y_g on the free variables;
+/// its least-norm solution, scaled into the ball |y_F| ≤ w_F, gives the tight bound.
+fn kink_dual_bound(obj: &Objective, bounds: &Bounds, x: &[f64]) -> f64 {
+    let j = bounds.dim();
+    let zero = vec![0.0; j];
+    let mut kinked = Vec::new();
+    let mut offset = 0.0;
+    let mut slope = DVector::zeros(j);
+    for (i, g) in obj.groups.iter().enumerate() {
+        if g.weight == 0.0 {
+            continue;
+        }
+        if g.count() != 1 {
+            return f64::MIN;
+        }
+        let mut r = vec![0.0; g.dim];
+        g.residual_into(0, x, &mut r);
+        let norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm <= 1e-7 * g.metric(&zero) {
+            kinked.push(i);
+        } else {
+            let (_, grad, _) = block_terms(g, 0, x, 0.0, &mut r);
+            offset += g.weight * block_offset(g, 0, &r) / norm;
+            slope += grad * g.weight;
+        }
+    }
+    match kinked.as_slice() {
+        [] => f64::MIN,
+        // Every weighted norm can vanish together: f ≥ 0 is the tight bound.
+        [_, _] => 0.0,
+        [k] => {
+            let g = &obj.groups[*k];
+            let free = free_variables(bounds, x);
+            let m = g.block(0);
+            let at = DMatrix::from_fn(free.len(), g.dim, |a, row| m[row * g.bases + free[a] + 1]);
+            let rhs = DVector::from_fn(free.len(), |a, _| -slope[free[a]]);
+            let svd = at.clone().svd(true, true);
+            // nalgebra's threshold is absolute: make it relative to the largest value.
+            let Ok(mut y) = svd.solve(&rhs, 1e-10 * svd.singular_values.amax()) else {
+                return f64::MIN;
+            };
+            if y.norm() > g.weight {
+                y *= g.weight / y.norm();
+            }
+            offset += (0..g.dim).map(|row| y[row] * m[row * g.bases]).sum::<f64>();
+            let full_at = DMatrix::from_fn(j, g.dim, |c, row| m[row * g.bases + c + 1]);
+            slope += full_at * y;
+            offset
+                + slope
+                    .iter()
+                    .zip(bounds.lower.iter().zip(&bounds.upper))
+                    .map(|(c, (lo, hi))| (c * lo).min(c * hi))
+                    .sum::<f64>()
+        }
+        _ => f64::MIN,
+    }
+}

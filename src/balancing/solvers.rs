@@ -1,0 +1,552 @@
+//! The gradient-free solvers of SPEC §3, through argmin 0.11.
+//!
+//! - `nelder_mead`: argmin's NelderMead has no bounds, so each free μ_j is the image of
+//!   an unbounded x_j under μ = lo + (hi − lo)(1 + sin x)/2, a smooth surjection onto the
+//!   box. Its simplex collapses on flat stretches, so it is restarted from its best point
+//!   with a fresh simplex until a restart no longer improves by the tolerance.
+//! - `particle_swarm`: argmin's ParticleSwarm on the box with a Xoshiro256++ generator
+//!   seeded from the job, so a job reruns bit for bit. It stops at `max_iters`, or when
+//!   the best value has not improved by the relative tolerance for 50 iterations
+//!   (`tolerance: 0` turns that test off). A
+//!   swarm finds the basin but not the bottom of a kinked valley (the preset's optimum
+//!   has F = 0 exactly, where the objective is not differentiable), so by default
+//!   (`polish: true`) its best point is polished by the restarted Nelder–Mead above.
+//!
+//! Counterweights with min = max are fixed and never shown to a solver. Costs are
+//! finite by construction (bounded masses, finite precomputed forms); a non-finite value
+//! would still be replaced by a large finite one, as argmin cannot cope with it.
+//! An observer records progress each iteration, reports it through a callback and
+//! stops the run when the cancellation flag is raised.
+
+use super::certify::Bounds;
+use super::objective::Objective;
+
+use crate::model::{BalanceSettings, SolverDto};
+use argmin::core::observers::{Observe, ObserverMode};
+use argmin::core::{CostFunction, Error, Executor, KV, State, TerminationReason};
+use argmin::solver::neldermead::NelderMead;
+use argmin::solver::particleswarm::{Particle, ParticleSwarm};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::Serialize;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// A snapshot of a running optimisation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Progress {
+    pub iteration: u64,
+    pub max_iters: u64,
+    pub evaluations: u64,
+    pub best_objective: f64,
+    pub best_masses: Vec<f64>,
+}
+
+pub type ProgressFn = Arc<dyn Fn(&Progress) + Send + Sync>;
+
+/// How the caller watches and stops a run.
+#[derive(Clone, Default)]
+pub struct Control {
+    pub cancel: Arc<AtomicBool>,
+    pub progress: Option<ProgressFn>,
+}
+
+impl Control {
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HistoryPoint {
+    pub iteration: u64,
+    pub objective: f64,
+}
+
+/// What the solver did (the `balance.solver` of the result document).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SolverReport {
+    pub method: &'static str,
+    pub iterations: u64,
+    pub evaluations: u64,
+    pub termination: String,
+    pub seed: Option<u64>,
+    pub restarts: u32,
+    /// Of `iterations`, those of the Nelder–Mead polish after a particle swarm.
+    pub polish_iterations: u64,
+    pub elapsed_ms: f64,
+    /// Best objective at the iterations where it improved, thinned to ≤ 500 points.
+    pub history: Vec<HistoryPoint>,
+    #[serde(skip)]
+    pub masses: Vec<f64>,
+    #[serde(skip)]
+    pub objective: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SolveError {
+    #[error("the optimisation was cancelled")]
+    Cancelled,
+    #[error("solver failure: {0}")]
+    Solver(String),
+}
+
+const HISTORY_CAP: usize = 500;
+const STALL_ITERS: u64 = 50;
+const MAX_RESTARTS: u32 = 20;
+/// Nelder–Mead iterations of the polish after a particle swarm.
+pub const DEFAULT_POLISH_ITERS: u64 = 2_000;
+
+/// Solver coordinates ↔ full mass vectors.
+#[derive(Debug, Clone)]
+struct Mapping {
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// Full mass vector with the fixed masses filled in; free slots are overwritten.
+    template: Vec<f64>,
+    free: Vec<usize>,
+    /// Nelder–Mead works on the sine-mapped unbounded variables.
+    sine_mapped: bool,
+}
+
+impl Mapping {
+    fn masses(&self, x: &[f64]) -> Vec<f64> {
+        let mut full = self.template.clone();
+        for (k, &i) in self.free.iter().enumerate() {
+            let (lo, hi) = (self.lower[i], self.upper[i]);
+            full[i] = if self.sine_mapped {
+                lo + (hi - lo) * (1.0 + x[k].sin()) / 2.0
+            } else {
+                x[k].clamp(lo, hi)
+            };
+        }
+        full
+    }
+
+    /// x0 and a step of 0.5 rad along each axis (about a quarter of the box near its
+    /// centre), toward the interior.
+    fn axis_simplex(&self, x0: &[f64]) -> Vec<Vec<f64>> {
+        std::iter::once(x0.to_vec())
+            .chain((0..x0.len()).map(|k| {
+                let mut v = x0.to_vec();
+                v[k] += if v[k].sin() > 0.5 { -0.5 } else { 0.5 };
+                v
+            }))
+            .collect()
+    }
+
+    /// x0 and a step along each eigenvector of the objective's curvature metric, sized
+    /// for a 1 % change of f (½λs² = 0.01 f) within [1e-9, 0.25] of the box, signed
+    /// toward the box centre. Used by the polish, which starts where a swarm left off:
+    /// often a corner of the box at the end of a kinked valley.
+    fn curvature_simplex(&self, x0: &[f64], objective: &dyn Cost, f0: f64) -> Vec<Vec<f64>> {
+        let masses = self.masses(x0);
+        let n = self.free.len();
+        let span = self
+            .free
+            .iter()
+            .map(|&i| self.upper[i] - self.lower[i])
+            .fold(0.0, f64::max);
+        let eigen = objective.curvature(&masses).and_then(|full| {
+            let metric =
+                nalgebra::DMatrix::from_fn(n, n, |a, b| full[(self.free[a], self.free[b])]);
+            nalgebra::SymmetricEigen::try_new(metric, 1e-14, 1000)
+        });
+        let Some(eigen) = eigen else {
+            return (0..=n)
+                .map(|k| {
+                    let mut v = x0.to_vec();
+                    if k > 0 {
+                        v[k - 1] += 0.1 * span;
+                    }
+                    v
+                })
+                .collect();
+        };
+        let mut simplex = vec![x0.to_vec()];
+        for k in 0..n {
+            let lambda = eigen.eigenvalues[k].max(f64::MIN_POSITIVE);
+            let step = (0.02 * f0.abs() / lambda)
+                .sqrt()
+                .clamp(1e-9 * span, 0.25 * span);
+            let dir = eigen.eigenvectors.column(k);
+            let toward_centre: f64 = (0..n)
+                .map(|a| {
+                    let i = self.free[a];
+                    dir[a] * (0.5 * (self.lower[i] + self.upper[i]) - x0[a])
+                })
+                .sum();
+            let sign = if toward_centre >= 0.0 { 1.0 } else { -1.0 };
+            simplex.push((0..n).map(|a| x0[a] + sign * step * dir[a]).collect());
+        }
+        simplex
+    }
+
+    /// x = asin(2(μ − lo)/(hi − lo) − 1) under the sine map, else μ itself.
+    fn to_solver(&self, masses: &[f64]) -> Vec<f64> {
+        self.free
+            .iter()
+            .map(|&i| {
+                let (lo, hi) = (self.lower[i], self.upper[i]);
+                if self.sine_mapped {
+                    (2.0 * (masses[i] - lo) / (hi - lo) - 1.0)
+                        .clamp(-1.0, 1.0)
+                        .asin()
+                } else {
+                    masses[i]
+                }
+            })
+            .collect()
+    }
+}
+
+/// What a solver minimises: the precomputed [`Objective`], or for comparison an
+/// evaluator that re-simulates the mechanism every time.
+pub trait Cost: Sync {
+    fn value(&self, masses: &[f64]) -> f64;
+
+    /// A curvature metric for shaping the polish simplex, when one is cheap.
+    fn curvature(&self, _masses: &[f64]) -> Option<nalgebra::DMatrix<f64>> {
+        None
+    }
+}
+
+impl Cost for Objective {
+    fn value(&self, masses: &[f64]) -> f64 {
+        Objective::value(self, masses)
+    }
+
+    fn curvature(&self, masses: &[f64]) -> Option<nalgebra::DMatrix<f64>> {
+        Some(Objective::curvature(self, masses))
+    }
+}
+
+/// The objective restricted to the free counterweights, counting evaluations.
+struct Reduced<'a> {
+    objective: &'a dyn Cost,
+    mapping: Mapping,
+    evaluations: Arc<AtomicU64>,
+}
+
+impl Reduced<'_> {
+    fn cost_of(&self, x: &[f64]) -> f64 {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let v = self.objective.value(&self.mapping.masses(x));
+        if v.is_finite() { v } else { f64::MAX / 4.0 }
+    }
+}
+
+impl CostFunction for Reduced<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, x: &Self::Param) -> Result<f64, Error> {
+        Ok(self.cost_of(x))
+    }
+}
+
+/// Shared between the observer (inside argmin) and the driver.
+struct Tracker {
+    base_iteration: u64,
+    iteration: u64,
+    best: f64,
+    best_masses: Vec<f64>,
+    last_improvement: u64,
+    history: Vec<HistoryPoint>,
+    cancelled: bool,
+    stalled: bool,
+}
+
+impl Tracker {
+    fn record(
+        &mut self,
+        iteration: u64,
+        value: f64,
+        masses: impl FnOnce() -> Vec<f64>,
+        tolerance: f64,
+    ) {
+        self.iteration = iteration;
+        if value < self.best {
+            if self.best - value > tolerance * value.abs() {
+                self.last_improvement = iteration;
+            }
+            self.best = value;
+            self.best_masses = masses();
+            self.history.push(HistoryPoint {
+                iteration,
+                objective: value,
+            });
+            if self.history.len() > HISTORY_CAP {
+                // Keep every other point but always the newest.
+                let last = self.history.pop();
+                self.history = self.history.iter().step_by(2).cloned().collect();
+                self.history.extend(last);
+            }
+        }
+    }
+}
+
+struct Watcher {
+    tracker: Arc<Mutex<Tracker>>,
+    control: Control,
+    mapping: Mapping,
+    evaluations: Arc<AtomicU64>,
+    max_iters: u64,
+    tolerance: f64,
+    stall_stops: bool,
+}
+
+/// The solver-space point inside a state's best parameter.
+trait SolverPoint {
+    fn point(&self) -> &[f64];
+}
+
+impl SolverPoint for Vec<f64> {
+    fn point(&self) -> &[f64] {
+        self
+    }
+}
+
+impl SolverPoint for Particle<Vec<f64>, f64> {
+    fn point(&self) -> &[f64] {
+        &self.position
+    }
+}
+
+impl<P: SolverPoint, I: State<Param = P, Float = f64>> Observe<I> for Watcher {
+    fn observe_iter(&mut self, state: &I, _kv: &KV) -> Result<(), Error> {
+        let mut t = self.tracker.lock().expect("tracker lock");
+        let iteration = t.base_iteration + state.get_iter() + 1;
+        if let Some(x) = state.get_best_param() {
+            t.record(
+                iteration,
+                state.get_best_cost(),
+                || self.mapping.masses(x.point()),
+                self.tolerance,
+            );
+        }
+        if let Some(report) = &self.control.progress {
+            report(&Progress {
+                iteration,
+                max_iters: self.max_iters,
+                evaluations: self.evaluations.load(Ordering::Relaxed),
+                best_objective: t.best,
+                best_masses: t.best_masses.clone(),
+            });
+        }
+        if self.control.is_cancelled() {
+            t.cancelled = true;
+            return Err(argmin::core::ArgminError::InvalidParameter {
+                text: "cancelled".into(),
+            }
+            .into());
+        }
+        if self.stall_stops && self.tolerance > 0.0 && iteration - t.last_improvement >= STALL_ITERS
+        {
+            t.stalled = true;
+            return Err(argmin::core::ArgminError::InvalidParameter {
+                text: "stalled".into(),
+            }
+            .into());
+        }
+        Ok(())
+    }
+}
+
+fn termination_text(reason: Option<&TerminationReason>) -> String {
+    match reason {
+        Some(TerminationReason::SolverConverged) => "converged".into(),
+        Some(TerminationReason::MaxItersReached) => "max_iters".into(),
+        Some(TerminationReason::Timeout) => "timeout".into(),
+        Some(TerminationReason::Interrupt) => "interrupted".into(),
+        Some(other) => other.text().to_string(),
+        None => "unknown".into(),
+    }
+}
+
+/// Minimises `objective` over `bounds` from `initial` with the job's solver.
+pub fn solve(
+    objective: &dyn Cost,
+    bounds: &Bounds,
+    initial: &[f64],
+    settings: &BalanceSettings,
+    control: &Control,
+) -> Result<SolverReport, SolveError> {
+    let started = Instant::now();
+    let free: Vec<usize> = (0..bounds.dim())
+        .filter(|&i| bounds.upper[i] > bounds.lower[i])
+        .collect();
+    let evaluations = Arc::new(AtomicU64::new(0));
+    let mapping = |sine_mapped| Mapping {
+        lower: bounds.lower.clone(),
+        upper: bounds.upper.clone(),
+        template: initial.to_vec(),
+        free: free.clone(),
+        sine_mapped,
+    };
+    let start_value = objective.value(initial);
+    let tracker = Arc::new(Mutex::new(Tracker {
+        base_iteration: 0,
+        iteration: 0,
+        best: start_value,
+        best_masses: initial.to_vec(),
+        last_improvement: 0,
+        history: vec![HistoryPoint {
+            iteration: 0,
+            objective: start_value,
+        }],
+        cancelled: false,
+        stalled: false,
+    }));
+    let run = Phase {
+        objective,
+        tracker: &tracker,
+        control,
+        evaluations: &evaluations,
+        settings,
+    };
+    let (termination, restarts, polish_iterations) = if free.is_empty() {
+        (
+            "all counterweights fixed (min_kg = max_kg)".to_string(),
+            0,
+            0,
+        )
+    } else {
+        match settings.solver {
+            SolverDto::NelderMead => {
+                let (t, r) = run.nelder_mead(mapping(true), settings.max_iters)?;
+                (t, r, 0)
+            }
+            SolverDto::ParticleSwarm => {
+                let t = run.particle_swarm(mapping(false))?;
+                if settings.polish {
+                    let before = tracker.lock().expect("tracker lock").iteration;
+                    let (_, r) = run.nelder_mead(mapping(false), before + DEFAULT_POLISH_ITERS)?;
+                    let after = tracker.lock().expect("tracker lock").iteration;
+                    (t, r, after - before)
+                } else {
+                    (t, 0, 0)
+                }
+            }
+        }
+    };
+    let t = tracker.lock().expect("tracker lock");
+    Ok(SolverReport {
+        method: match settings.solver {
+            SolverDto::NelderMead => "nelder_mead",
+            SolverDto::ParticleSwarm => "particle_swarm",
+        },
+        iterations: t.iteration,
+        polish_iterations,
+        evaluations: evaluations.load(Ordering::Relaxed),
+        termination,
+        seed: (settings.solver == SolverDto::ParticleSwarm).then_some(settings.seed),
+        restarts,
+        elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
+        history: t.history.clone(),
+        masses: t.best_masses.clone(),
+        objective: t.best,
+    })
+}
+
+/// What every solver phase shares.
+struct Phase<'a> {
+    objective: &'a dyn Cost,
+    tracker: &'a Arc<Mutex<Tracker>>,
+    control: &'a Control,
+    evaluations: &'a Arc<AtomicU64>,
+    settings: &'a BalanceSettings,
+}
+
+impl Phase<'_> {
+    fn problem(&self, mapping: &Mapping) -> Reduced<'_> {
+        Reduced {
+            objective: self.objective,
+            mapping: mapping.clone(),
+            evaluations: self.evaluations.clone(),
+        }
+    }
+
+    fn watcher(&self, mapping: &Mapping, stall_stops: bool) -> Watcher {
+        Watcher {
+            tracker: self.tracker.clone(),
+            control: self.control.clone(),
+            mapping: mapping.clone(),
+            evaluations: self.evaluations.clone(),
+            max_iters: self.settings.max_iters,
+            tolerance: self.settings.tolerance,
+            stall_stops,
+        }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Tracker> {
+        self.tracker.lock().expect("tracker lock")
+    }
+
+    /// Restarted Nelder–Mead from the tracker's best point until iteration `until`
+    /// (counted over all phases). Returns the termination and the restart count.
+    fn nelder_mead(&self, mapping: Mapping, until: u64) -> Result<(String, u32), SolveError> {
+        let mut restarts = 0;
+        loop {
+            let (used, best_before, best_masses) = {
+                let t = self.lock();
+                (t.iteration, t.best, t.best_masses.clone())
+            };
+            if used >= until {
+                return Ok(("max_iters".into(), restarts));
+            }
+            self.lock().base_iteration = used;
+            let x0 = mapping.to_solver(&best_masses);
+            let simplex = if mapping.sine_mapped {
+                mapping.axis_simplex(&x0)
+            } else {
+                mapping.curvature_simplex(&x0, self.objective, best_before)
+            };
+            let solver = NelderMead::new(simplex)
+                .with_sd_tolerance(
+                    self.settings.tolerance * best_before.abs().max(f64::MIN_POSITIVE),
+                )
+                .map_err(|e| SolveError::Solver(e.to_string()))?;
+            let result = Executor::new(self.problem(&mapping), solver)
+                .configure(|s| s.max_iters(until - used))
+                .add_observer(self.watcher(&mapping, false), ObserverMode::Always)
+                .run();
+            let t = self.lock();
+            if t.cancelled {
+                return Err(SolveError::Cancelled);
+            }
+            let termination = match result {
+                Ok(r) => termination_text(r.state().get_termination_reason()),
+                Err(e) => return Err(SolveError::Solver(e.to_string())),
+            };
+            let improved = best_before - t.best > self.settings.tolerance * t.best.abs();
+            if !improved || termination != "converged" || restarts >= MAX_RESTARTS {
+                return Ok((termination, restarts));
+            }
+            restarts += 1;
+        }
+    }
+
+    fn particle_swarm(&self, mapping: Mapping) -> Result<String, SolveError> {
+        let lower: Vec<f64> = mapping.free.iter().map(|&i| mapping.lower[i]).collect();
+        let upper: Vec<f64> = mapping.free.iter().map(|&i| mapping.upper[i]).collect();
+        let solver = ParticleSwarm::new((lower, upper), self.settings.swarm_size)
+            .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(self.settings.seed));
+        let result = Executor::new(self.problem(&mapping), solver)
+            .configure(|s| s.max_iters(self.settings.max_iters))
+            .add_observer(self.watcher(&mapping, true), ObserverMode::Always)
+            .run();
+        let t = self.lock();
+        if t.cancelled {
+            return Err(SolveError::Cancelled);
+        }
+        match result {
+            Ok(r) => Ok(termination_text(r.state().get_termination_reason())),
+            Err(_) if t.stalled => Ok(format!(
+                "converged (no improvement for {STALL_ITERS} iterations)"
+            )),
+            Err(e) => Err(SolveError::Solver(e.to_string())),
+        }
+    }
+}
