@@ -1,0 +1,156 @@
+//! Verification (paper §3.3, Fig. 9): the steady-state COG velocity at constant speed from
+//! time integration against the harmonic solution through the FRF.
+//!
+//! Harmonic solution: the periodic excitation F(t) = Σ_h c_h e^{iω_h t}, ω_h = 2πh/T, has
+//! the steady-state velocity v(t) = Σ_h iω_h H(ω_h) c_h e^{iω_h t} (eqs. 21–23, 29), so by
+//! Parseval RMS(v_j)² = Σ_{h≠0} |iω_h (H(ω_h) c_h)_j|².
+
+use nalgebra::{Complex, Vector6};
+use rustfft::FftPlanner;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+use super::frf::dynamic_stiffness;
+use super::response::State;
+use super::{Discretised, Modal, System, VibrationError};
+use crate::units::MM_S_PER_M_S;
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verification {
+    pub rpm: f64,
+    /// Time integrated from rest before the comparison window (s).
+    pub settle_s: f64,
+    /// The comparison window, a whole number of excitation periods (s).
+    pub window_s: f64,
+    pub time_domain_rms_mm_s: [f64; 3],
+    pub harmonic_rms_mm_s: [f64; 3],
+    /// 100·(time − harmonic)/harmonic (%); 0 where both are 0.
+    pub diff_pct: [f64; 3],
+}
+
+/// Time for every mode's free vibration to decay by `ratio`: ln(1/ratio) / min_r ζ_r ω_r (s).
+/// Infinite for an undamped mode.
+pub fn settling_time_s(modal: &Modal, ratio: f64) -> f64 {
+    let slowest = modal
+        .modes
+        .iter()
+        .map(|m| m.damping_ratio * m.omega_rad_s)
+        .fold(f64::INFINITY, f64::min);
+    (1.0 / ratio).ln() / slowest
+}
+
+/// `period` holds one period T of the excitation at constant `rpm`, sampled at the
+/// discretisation's dt: T = period.len()·dt must be a whole number of revolutions 60/rpm
+/// (within dt/2). The system is integrated from rest for
+/// `settle_s` plus a window of round(window_s/T) ≥ 1 periods, and the RMS over that window
+/// is compared with the harmonic solution.
+pub fn verification(
+    system: &System,
+    discretised: &Discretised,
+    period: &[[f64; 6]],
+    rpm: f64,
+    settle_s: f64,
+    window_s: f64,
+) -> Result<Verification, VibrationError> {
+    let invalid = |name, value, reason| VibrationError::InvalidParameter {
+        name,
+        value,
+        reason,
+    };
+    let dt = discretised.dt;
+    if !(rpm.is_finite() && rpm > 0.0) {
+        return Err(invalid("rpm", rpm, "must be finite and > 0"));
+    }
+    if !(settle_s.is_finite() && settle_s >= 0.0) {
+        return Err(invalid("settle_s", settle_s, "must be finite and ≥ 0"));
+    }
+    if !(window_s.is_finite() && window_s > 0.0) {
+        return Err(invalid("window_s", window_s, "must be finite and > 0"));
+    }
+    let np = period.len();
+    if np < 4 {
+        return Err(invalid("period samples", np as f64, "need at least 4"));
+    }
+    if let Some(index) = period.iter().position(|f| !f.iter().all(|v| v.is_finite())) {
+        return Err(VibrationError::NonFiniteExcitation { index });
+    }
+    let t_period = np as f64 * dt;
+    let revolution = 60.0 / rpm;
+    let revolutions = (t_period / revolution).round();
+    if revolutions < 1.0 || (t_period - revolutions * revolution).abs() > 0.5 * dt {
+        return Err(invalid(
+            "period samples",
+            np as f64,
+            "period.len()·dt must be a whole number of revolutions 60/rpm",
+        ));
+    }
+    let harmonic = harmonic_rms(system, period, t_period)?;
+
+    let periods = (window_s / t_period).round().max(1.0) as usize;
+    let window_steps = periods * np;
+    let settle_steps = (settle_s / t_period).ceil() as usize * np;
+    let total = settle_steps + window_steps;
+    let mut z = State::zeros();
+    let mut sum_sq = [0.0; 3];
+    for k in 0..total {
+        if k >= settle_steps {
+            for (c, s) in sum_sq.iter_mut().enumerate() {
+                *s += z[6 + c] * z[6 + c];
+            }
+        }
+        let f0 = Vector6::from(period[k % np]);
+        let f1 = Vector6::from(period[(k + 1) % np]);
+        z = discretised.step(&z, &f0, &f1);
+    }
+    let time_rms = sum_sq.map(|s| (s / window_steps as f64).sqrt() * MM_S_PER_M_S);
+    let diff_pct = [0, 1, 2].map(|c| {
+        if harmonic[c] > 0.0 {
+            100.0 * (time_rms[c] - harmonic[c]) / harmonic[c]
+        } else {
+            0.0
+        }
+    });
+    Ok(Verification {
+        rpm,
+        settle_s: settle_steps as f64 * dt,
+        window_s: window_steps as f64 * dt,
+        time_domain_rms_mm_s: time_rms,
+        harmonic_rms_mm_s: harmonic,
+        diff_pct,
+    })
+}
+
+/// RMS (mm/s) of the steady-state COG velocity under the periodic excitation `period`
+/// of duration `t_period`, summed over its DFT harmonics 1…N/2.
+fn harmonic_rms(
+    system: &System,
+    period: &[[f64; 6]],
+    t_period: f64,
+) -> Result<[f64; 3], VibrationError> {
+    let np = period.len();
+    let fft = FftPlanner::new().plan_fft_forward(np);
+    let coefficients: Vec<Vec<Complex<f64>>> = (0..6)
+        .map(|j| {
+            let mut buf: Vec<Complex<f64>> =
+                period.iter().map(|f| Complex::new(f[j], 0.0)).collect();
+            fft.process(&mut buf);
+            buf.iter().map(|c| c / np as f64).collect()
+        })
+        .collect();
+    let mut sum_sq = [0.0; 3];
+    for h in 1..=np / 2 {
+        // Harmonics h and N − h are conjugates and carry equal power; the Nyquist bin
+        // (h = N/2 for even N) is its own conjugate and counts once.
+        let weight = if 2 * h == np { 1.0 } else { 2.0 };
+        let omega = 2.0 * PI * h as f64 / t_period;
+        let rhs = Vector6::from_fn(|j, _| coefficients[j][h]);
+        let x = dynamic_stiffness(system, omega)
+            .lu()
+            .solve(&rhs)
+            .ok_or(VibrationError::SingularDynamicStiffness { omega })?;
+        for (c, s) in sum_sq.iter_mut().enumerate() {
+            *s += weight * (omega * x[c].norm()).powi(2);
+        }
+    }
+    Ok(sum_sq.map(|s| s.sqrt() * MM_S_PER_M_S))
+}
