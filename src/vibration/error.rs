@@ -26,7 +26,10 @@ pub enum VibrationError {
     #[error(
         "the stiffness matrix K is indefinite: smallest ω² = {min_omega_sq} 1/s², mostly {dof}"
     )]
-    IndefiniteStiffness { min_omega_sq: f64, dof: &'static str },
+    IndefiniteStiffness {
+        min_omega_sq: f64,
+        dof: &'static str,
+    },
     /// K φ = 0 for some φ ≠ 0: the mounts let the block move freely. `dof` is the degree of
     /// freedom holding most of the kinetic energy of the first such mode.
     #[error(

@@ -40,7 +40,11 @@ impl FrequencyGrid {
             return Err(invalid("f_min_hz", self.f_min_hz, "must be finite and > 0"));
         }
         if !(self.f_max_hz.is_finite() && self.f_max_hz > self.f_min_hz) {
-            return Err(invalid("f_max_hz", self.f_max_hz, "must be finite and > f_min_hz"));
+            return Err(invalid(
+                "f_max_hz",
+                self.f_max_hz,
+                "must be finite and > f_min_hz",
+            ));
         }
         if self.points < 3 {
             return Err(invalid("points", self.points as f64, "must be at least 3"));
@@ -279,10 +283,11 @@ pub fn frf(
         .modes
         .iter()
         .map(|mode| {
-            let nearest = peaks
-                .iter()
-                .map(|p| p.frequency_hz)
-                .min_by(|a, b| (a - mode.frequency_hz).abs().total_cmp(&(b - mode.frequency_hz).abs()));
+            let nearest = peaks.iter().map(|p| p.frequency_hz).min_by(|a, b| {
+                (a - mode.frequency_hz)
+                    .abs()
+                    .total_cmp(&(b - mode.frequency_hz).abs())
+            });
             ModalComparison {
                 mode: mode.number,
                 modal_hz: mode.frequency_hz,
@@ -343,7 +348,10 @@ fn participation(
         })
         .collect();
     for &f in frequencies_hz {
-        for (p, term) in out.iter_mut().zip(modal_terms(point, modal, dir, 2.0 * PI * f)) {
+        for (p, term) in out
+            .iter_mut()
+            .zip(modal_terms(point, modal, dir, 2.0 * PI * f))
+        {
             p.magnitude_db.push(db(term.norm()));
         }
     }

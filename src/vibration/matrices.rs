@@ -44,7 +44,8 @@ pub(crate) fn skew(r: &Vector3<f64>) -> Matrix3<f64> {
 /// u = δ + θ × r = T x. Its transpose maps a force f at r to the wrench [f; r × f].
 pub fn point_transform(r: &Vector3<f64>) -> SMatrix<f64, 3, 6> {
     let mut t = SMatrix::<f64, 3, 6>::zeros();
-    t.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+    t.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&Matrix3::identity());
     t.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(r)));
     t
 }
@@ -60,7 +61,10 @@ fn check_finite<const R: usize, const C: usize>(
     }
 }
 
-fn check_non_negative(name: impl Fn(usize) -> String, v: &Vector3<f64>) -> Result<(), VibrationError> {
+fn check_non_negative(
+    name: impl Fn(usize) -> String,
+    v: &Vector3<f64>,
+) -> Result<(), VibrationError> {
     match v.iter().position(|&x| x < 0.0) {
         Some(axis) => Err(VibrationError::Negative {
             name: name(axis),
@@ -73,7 +77,11 @@ fn check_non_negative(name: impl Fn(usize) -> String, v: &Vector3<f64>) -> Resul
 fn dominant_dof(m: &Matrix6<f64>, phi: &Vector6<f64>) -> &'static str {
     let mphi = m * phi;
     let i = (0..6)
-        .max_by(|&a, &b| (phi[a] * mphi[a]).abs().total_cmp(&(phi[b] * mphi[b]).abs()))
+        .max_by(|&a, &b| {
+            (phi[a] * mphi[a])
+                .abs()
+                .total_cmp(&(phi[b] * mphi[b]).abs())
+        })
         .unwrap_or(0);
     DOF_NAMES[i]
 }
@@ -90,12 +98,12 @@ pub(crate) fn generalised_eigen(
         dof: "x",
     })?;
     let l = chol.l();
-    let linv = l
-        .solve_lower_triangular(&Matrix6::identity())
-        .ok_or(VibrationError::MassNotPositiveDefinite {
+    let linv = l.solve_lower_triangular(&Matrix6::identity()).ok_or(
+        VibrationError::MassNotPositiveDefinite {
             min_eigenvalue: 0.0,
             dof: "x",
-        })?;
+        },
+    )?;
     let reduced = linv * k * linv.transpose();
     let reduced = (reduced + reduced.transpose()) * 0.5;
     let eig = SymmetricEigen::try_new(reduced, f64::EPSILON, EIGEN_MAX_ITER).ok_or(

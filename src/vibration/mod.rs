@@ -29,7 +29,7 @@ mod tests;
 pub use critical::{CriticalSpeeds, Crossing, critical_speeds};
 pub use error::VibrationError;
 pub use frf::{
-    CogMobility, Direction, Frf, FrfCurve, FrfPeak, FrequencyGrid, ModalComparison,
+    CogMobility, Direction, FrequencyGrid, Frf, FrfCurve, FrfPeak, ModalComparison,
     ModeParticipation, dynamic_stiffness, frf, point_mobility, receptance, refine_maximum,
 };
 pub use matrices::{MountMatrices, System, point_transform};

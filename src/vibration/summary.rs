@@ -48,7 +48,11 @@ impl ChannelStats {
             peak = peak.max(v.abs());
             n += 1;
         }
-        let rms = if n > 0 { (sum_sq / n as f64).sqrt() } else { 0.0 };
+        let rms = if n > 0 {
+            (sum_sq / n as f64).sqrt()
+        } else {
+            0.0
+        };
         ChannelStats { rms, peak }
     }
 }
@@ -125,7 +129,11 @@ pub fn response_summary(
         return Err(invalid("steady_window_s", w, "must be finite and > 0"));
     }
     if options.max_points < 2 {
-        return Err(invalid("max_points", options.max_points as f64, "must be ≥ 2"));
+        return Err(invalid(
+            "max_points",
+            options.max_points as f64,
+            "must be ≥ 2",
+        ));
     }
     if states.len() < 2 {
         return Err(invalid("samples", states.len() as f64, "need at least 2"));
@@ -159,7 +167,10 @@ pub fn response_summary(
     let stride = states.len().div_ceil(options.max_points);
     let pick = |v: Vec<f64>| v.into_iter().step_by(stride).collect::<Vec<f64>>();
     let traces = Traces {
-        time_s: (0..states.len()).step_by(stride).map(|k| k as f64 * dt).collect(),
+        time_s: (0..states.len())
+            .step_by(stride)
+            .map(|k| k as f64 * dt)
+            .collect(),
         velocity_mm_s: [0, 1, 2].map(|c| pick(velocity(c).collect())),
         angular_velocity_rad_s: [0, 1, 2].map(|c| pick(angular(c).collect())),
         mount_force_n: forces
@@ -204,7 +215,11 @@ fn spectrum(states: &[[f64; 12]], dt: f64, options: &SummaryOptions) -> Spectrum
             .map(|k| {
                 let (a, b, cc) = (amp[k - 1], amp[k], amp[k + 1]);
                 let den = a - 2.0 * b + cc;
-                let delta = if den != 0.0 { 0.5 * (a - cc) / den } else { 0.0 };
+                let delta = if den != 0.0 {
+                    0.5 * (a - cc) / den
+                } else {
+                    0.0
+                };
                 SpectralPeak {
                     output: ["Yx", "Yy", "Yz"][c],
                     frequency_hz: (k as f64 + delta) * df,
@@ -239,9 +254,8 @@ pub struct Reduction {
 
 pub fn reduction(baseline: &ResponseSummary, improved: &ResponseSummary) -> Reduction {
     Reduction {
-        velocity_pct: [0, 1, 2].map(|c| {
-            reduction_pct(baseline.velocity_mm_s[c].rms, improved.velocity_mm_s[c].rms)
-        }),
+        velocity_pct: [0, 1, 2]
+            .map(|c| reduction_pct(baseline.velocity_mm_s[c].rms, improved.velocity_mm_s[c].rms)),
         angular_velocity_pct: [0, 1, 2].map(|c| {
             reduction_pct(
                 baseline.angular_velocity_rad_s[c].rms,

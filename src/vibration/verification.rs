@@ -129,24 +129,27 @@ fn harmonic_rms(
 ) -> Result<[f64; 3], VibrationError> {
     let np = period.len();
     let fft = FftPlanner::new().plan_fft_forward(np);
-    let coefficients: Vec<Vec<Complex<f64>>> = (0..6)
+    let spectra: Vec<Vec<Complex<f64>>> = (0..6)
         .map(|j| {
             let mut buf: Vec<Complex<f64>> =
                 period.iter().map(|f| Complex::new(f[j], 0.0)).collect();
             fft.process(&mut buf);
-            buf.iter().map(|c| c / np as f64).collect()
+            buf
         })
         .collect();
+    // c_h: the complex Fourier coefficient of harmonic h of each wrench component.
+    let harmonics: Vec<Vector6<Complex<f64>>> = (0..=np / 2)
+        .map(|h| Vector6::from_fn(|j, _| spectra[j][h] / np as f64))
+        .collect();
     let mut sum_sq = [0.0; 3];
-    for h in 1..=np / 2 {
+    for (h, rhs) in harmonics.iter().enumerate().skip(1) {
         // Harmonics h and N − h are conjugates and carry equal power; the Nyquist bin
         // (h = N/2 for even N) is its own conjugate and counts once.
         let weight = if 2 * h == np { 1.0 } else { 2.0 };
         let omega = 2.0 * PI * h as f64 / t_period;
-        let rhs = Vector6::from_fn(|j, _| coefficients[j][h]);
         let x = dynamic_stiffness(system, omega)
             .lu()
-            .solve(&rhs)
+            .solve(rhs)
             .ok_or(VibrationError::SingularDynamicStiffness { omega })?;
         for (c, s) in sum_sq.iter_mut().enumerate() {
             *s += weight * (omega * x[c].norm()).powi(2);
