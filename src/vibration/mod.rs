@@ -34,10 +34,10 @@ pub use frf::{
 };
 pub use matrices::{MountMatrices, System, point_transform};
 pub use modal::{Modal, Mode, modal};
-pub use response::{Discretised, simulate};
+pub use response::{Discretised, default_response_profile, simulate};
 pub use summary::{
-    ChannelStats, MountForceStats, Reduction, ResponseSummary, SpectralPeak, Spectrum,
-    SummaryOptions, Traces, reduction, reduction_pct, response_summary,
+    CaseSummary, ChannelStats, MountForceStats, Reduction, ResponseSummary, SpectralPeak, Spectrum,
+    SummaryOptions, Traces, reduction, reduction_pct, response_cases, response_summary,
 };
 pub use verification::{Verification, settling_time_s, verification};
 

@@ -270,3 +270,35 @@ pub fn reduction(baseline: &ResponseSummary, improved: &ResponseSummary) -> Redu
             .collect(),
     }
 }
+
+/// One excitation case of a time response ("unbalanced", "balanced", "cs_balanced", …).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CaseSummary {
+    pub name: String,
+    pub summary: ResponseSummary,
+    /// RMS reductions against the first case; None for the first case itself.
+    pub reduction: Option<Reduction>,
+}
+
+/// Simulates each case from rest with `discretised` (the excitation sampled at its dt),
+/// summarises it, and gives the reductions of every later case against the first (the
+/// unbalanced baseline).
+pub fn response_cases(
+    system: &System,
+    discretised: &super::Discretised,
+    cases: &[(&str, &[[f64; 6]])],
+    options: &SummaryOptions,
+) -> Result<Vec<CaseSummary>, VibrationError> {
+    let mut out: Vec<CaseSummary> = Vec::with_capacity(cases.len());
+    for (name, excitation) in cases {
+        let states = super::simulate(discretised, excitation)?;
+        let summary = response_summary(system, &states, discretised.dt, options)?;
+        let reduction = out.first().map(|base| reduction(&base.summary, &summary));
+        out.push(CaseSummary {
+            name: (*name).to_string(),
+            summary,
+            reduction,
+        });
+    }
+    Ok(out)
+}

@@ -98,3 +98,69 @@ fn preset_frequencies_are_those_of_the_closed_forms() {
     );
     assert!(rel(f[5], (k / 30.5f64).sqrt() / two_pi) < TOL);
 }
+
+mod random_layouts {
+    use nalgebra::{Matrix6, Rotation3, Vector3};
+    use proptest::prelude::*;
+
+    use crate::model::Block;
+    use crate::vibration::tests::{diagonal_inertia, mount, rel, rotated};
+    use crate::vibration::{System, modal};
+
+    fn layout() -> impl Strategy<Value = Block> {
+        let one_mount = (
+            prop::array::uniform3(-500.0..500.0f64),
+            prop::array::uniform3(200.0..3000.0f64),
+            prop::array::uniform3(0.05..1.0f64),
+            prop::array::uniform3(-45.0..45.0f64),
+        );
+        (
+            prop::collection::vec(one_mount, 4..=6),
+            10.0..80.0f64,
+            prop::array::uniform3(40e6..150e6f64),
+        )
+            .prop_map(|(mounts, mass, inertia)| Block {
+                mass,
+                cog: Vector3::zeros(),
+                inertia: diagonal_inertia(inertia),
+                mounts: mounts
+                    .into_iter()
+                    .map(|(p, k, c, o)| mount(p, k, c, o))
+                    .collect(),
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        #[test]
+        fn any_valid_layout_gives_orthonormal_modes_and_invariant_frequencies(
+            block in layout(),
+            axis in prop::array::uniform3(-1.0..1.0f64),
+            angle in 0.1..3.0f64,
+        ) {
+            let system = System::assemble(&block).unwrap();
+            let modal = modal(&system).unwrap();
+            let phi = modal.shapes();
+            // Rounding grows with the spread of ω² (condition of the reduced problem), so
+            // 1e-8 rather than the 1e-9 of the hand-built layouts.
+            prop_assert!((phi.transpose() * system.m * phi - Matrix6::identity()).abs().max() < 1e-8);
+            for mode in &modal.modes {
+                prop_assert!((mode.energy_pct.iter().sum::<f64>() - 100.0).abs() < 1e-8);
+            }
+            let axis = Vector3::from(axis);
+            prop_assume!(axis.norm() > 0.1);
+            let r = Rotation3::from_scaled_axis(axis.normalize() * angle).into_inner();
+            let turned = modal_of(&rotated(&block, &r));
+            for (a, b) in turned.iter().zip(modal.frequencies_hz()) {
+                prop_assert!(rel(*a, b) < 1e-9);
+            }
+        }
+    }
+
+    fn modal_of(block: &Block) -> Vec<f64> {
+        modal(&System::assemble(block).unwrap())
+            .unwrap()
+            .frequencies_hz()
+    }
+}

@@ -210,3 +210,69 @@ fn rejects_bad_time_response_input() {
     assert_eq!(reduction_pct(10.0, 2.0), Some(80.0));
     assert_eq!(reduction_pct(0.0, 2.0), None);
 }
+
+#[test]
+fn cases_report_reductions_against_the_first_by_linearity() {
+    // The response is linear in F: a "balanced" excitation of 0.2·F reduces every RMS by
+    // exactly 80 % (to rounding).
+    let system = System::assemble(&coupled_block()).unwrap();
+    let d = Discretised::new(&system, 1e-4).unwrap();
+    let omega = 2.0 * PI * 30.0;
+    let point = Vector3::new(0.1, -0.05, 0.08);
+    let full: Vec<[f64; 6]> = (0..5000)
+        .map(|i| unbalance_wrench(i as f64 * 1e-4, omega, &point))
+        .collect();
+    let scaled: Vec<[f64; 6]> = full.iter().map(|f| f.map(|v| 0.2 * v)).collect();
+    let options = SummaryOptions {
+        steady_window_s: 0.2,
+        ..SummaryOptions::default()
+    };
+    let cases = crate::vibration::response_cases(
+        &system,
+        &d,
+        &[("unbalanced", &full), ("balanced", &scaled)],
+        &options,
+    )
+    .unwrap();
+    assert!(cases[0].reduction.is_none());
+    let reduction = cases[1].reduction.as_ref().unwrap();
+    let all = reduction
+        .velocity_pct
+        .iter()
+        .chain(&reduction.angular_velocity_pct)
+        .chain(&reduction.mount_force_pct);
+    for pct in all {
+        assert!((pct.unwrap() - 80.0).abs() < 1e-9);
+    }
+    assert_eq!(cases[1].summary.mount_forces.len(), 4);
+}
+
+#[test]
+fn rejects_bad_summary_options() {
+    let system = System::assemble(&preset_block()).unwrap();
+    let states = vec![[0.0; 12]; 10];
+    let bad = [
+        (
+            1e-4,
+            SummaryOptions {
+                steady_window_s: 0.0,
+                ..SummaryOptions::default()
+            },
+        ),
+        (
+            1e-4,
+            SummaryOptions {
+                steady_window_s: f64::NAN,
+                ..SummaryOptions::default()
+            },
+        ),
+        (0.0, SummaryOptions::default()),
+    ];
+    for (dt, options) in bad {
+        assert!(matches!(
+            response_summary(&system, &states, dt, &options),
+            Err(VibrationError::InvalidParameter { .. })
+        ));
+    }
+    assert!(response_summary(&system, &states[..1], 1e-4, &SummaryOptions::default()).is_err());
+}
