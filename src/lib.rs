@@ -15,3 +15,4 @@ pub mod report;
 pub mod run;
 pub mod telemetry;
 pub mod units;
+pub mod vibration;
