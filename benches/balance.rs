@@ -1,5 +1,5 @@
 //! Issue 3 speed targets: a full VS balancing job end to end (parse, precompute,
-//! optimise, certify, report, serialise) ≤ 20 ms with Nelder–Mead and ≤ 50 ms with a
+//! optimise, certify, report, serialise; analyses off) ≤ 20 ms with Nelder–Mead and ≤ 50 ms with a
 //! 40 × 200 particle swarm; and the ratio against re-simulating the mechanism for every
 //! objective evaluation.
 
@@ -21,7 +21,7 @@ fn end_to_end(c: &mut Criterion) {
     for (name, text) in [
         (
             "balance_job_vs_nelder_mead_end_to_end",
-            r#"{"preset": "paper", "balance": {"mode": "vs"}}"#.to_string(),
+            r#"{"preset": "paper", "analysis": false, "balance": {"mode": "vs"}}"#.to_string(),
         ),
         (
             "balance_job_vs_particle_swarm_40x200_end_to_end",

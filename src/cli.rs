@@ -53,7 +53,7 @@ pub enum CliError {
     #[error("cannot write the result: {0}")]
     Write(#[from] serde_json::Error),
     #[error("{0}")]
-    Solve(#[from] crate::balancing::SolveError),
+    Run(#[from] crate::run::RunError),
 }
 
 impl CliError {
@@ -61,7 +61,7 @@ impl CliError {
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Invalid(_) | CliError::UnknownPreset(_) | CliError::Read { .. } => 2,
-            CliError::Write(_) | CliError::Solve(_) => 1,
+            CliError::Write(_) | CliError::Run(_) => 1,
         }
     }
 }

@@ -5,9 +5,27 @@ use crate::model::{Job, JobDocument, Limits, ValidationError};
 use crate::presets;
 use serde_json::Value;
 
-/// Parse, resolve the preset, deserialise and validate one job document.
+/// Parse, resolve the preset, deserialise and validate one job document, including the
+/// block on its mounts when an analysis needs it.
 pub fn parse_job(text: &str, limits: &Limits) -> Result<Job, ValidationError> {
-    resolve(text)?.validate(limits)
+    let job = resolve(text)?.validate(limits)?;
+    if job.analysis.needs_block() {
+        crate::vibration::System::assemble(&job.block).map_err(block_violation)?;
+    }
+    Ok(job)
+}
+
+/// Names the engine field a rejected block points at.
+fn block_violation(e: crate::vibration::VibrationError) -> ValidationError {
+    use crate::vibration::VibrationError as V;
+    let pointer = match e {
+        V::NoMounts | V::RigidBodyModeFree { .. } | V::IndefiniteStiffness { .. } => {
+            "/engine/mounts"
+        }
+        V::MassNotPositiveDefinite { .. } => "/engine/inertia_kg_mm2",
+        _ => "/engine",
+    };
+    ValidationError::single(pointer, e.to_string())
 }
 
 /// Parse and resolve the preset, without the semantic checks.

@@ -4,6 +4,7 @@
 //! the mechanism's shaking wrench ([`mechanism`]) once per profile ([`evaluation`]), and
 //! report in the paper's units ([`report`]).
 
+pub mod analysis;
 pub mod balancing;
 pub mod cli;
 pub mod document;

@@ -85,13 +85,33 @@ fn eval_of(evals: &Evaluations, mode: ModeDto) -> &ProfileEvaluation {
     }
 }
 
+/// Why a run produced no result.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    #[error("vibration analysis failed: {0}")]
+    Vibration(#[from] crate::vibration::VibrationError),
+}
+
+impl RunError {
+    pub fn is_cancelled(&self) -> bool {
+        matches!(self, RunError::Solve(SolveError::Cancelled))
+    }
+}
+
 /// `analyze` evaluates the given masses; `balance` optimises them first (and with
-/// `compare` in the other mode too). Stops early with `SolveError::Cancelled`.
-pub fn run(job: &Job, control: &Control) -> Result<ResultDocument, SolveError> {
+/// `compare` in the other mode too); then the switched-on vibration analyses. Stops
+/// early with `SolveError::Cancelled` when `control` is cancelled.
+pub fn run(job: &Job, control: &Control) -> Result<ResultDocument, RunError> {
     let evals = Evaluations::new(job);
+    let mut cs_masses = None;
     let (masses, balance, comparison) = match job.kind {
         JobKind::Analyze => (
-            job.counterweights.iter().map(|c| c.mass).collect(),
+            job.counterweights
+                .iter()
+                .map(|c| c.mass)
+                .collect::<Vec<f64>>(),
             None,
             None,
         ),
@@ -108,6 +128,7 @@ pub fn run(job: &Job, control: &Control) -> Result<ResultDocument, SolveError> {
                     ModeDto::Vs => (&main, &other),
                     ModeDto::Cs => (&other, &main),
                 };
+                cs_masses = Some(cs.masses.clone());
                 Some(comparison(&evals, vs, cs))
             } else {
                 None
@@ -115,6 +136,10 @@ pub fn run(job: &Job, control: &Control) -> Result<ResultDocument, SolveError> {
             (main.masses.clone(), Some(main.section), comparison)
         }
     };
+    if control.is_cancelled() {
+        return Err(SolveError::Cancelled.into());
+    }
+    let vibration = crate::analysis::analyse(job, &masses, cs_masses.as_deref())?;
     Ok(ResultDocument {
         kind: job.kind,
         counterweights: job
@@ -131,6 +156,7 @@ pub fn run(job: &Job, control: &Control) -> Result<ResultDocument, SolveError> {
         traces: evals.map(|e| report::traces(e, &masses, job.max_points)),
         balance,
         comparison,
+        vibration,
     })
 }
 
@@ -138,25 +164,15 @@ pub fn run(job: &Job, control: &Control) -> Result<ResultDocument, SolveError> {
 /// the VS-optimised masses and Diff % = (CS − VS)/CS·100 (paper eq. 32).
 fn comparison(evals: &Evaluations, vs: &Optimised, cs: &Optimised) -> report::Comparison {
     let table = |e: &ProfileEvaluation| -> BTreeMap<&'static str, ComparisonRow> {
-        let (c, v) = (
-            report::report_units(&e.rms(&cs.masses)),
-            report::report_units(&e.rms(&vs.masses)),
-        );
-        crate::mechanism::ROWS
-            .iter()
-            .enumerate()
-            .map(|(i, name)| {
-                let scale = if i < 3 || i == 6 { c[6] } else { c[7] };
-                (
-                    *name,
-                    ComparisonRow {
-                        cs_optimized: c[i],
-                        vs_optimized: v[i],
-                        diff_pct: report::reduction_pct(c[i], v[i], scale),
-                    },
-                )
-            })
-            .collect()
+        report::paired_rows(
+            &e.rms(&cs.masses),
+            &e.rms(&vs.masses),
+            |cs_optimized, vs_optimized, diff_pct| ComparisonRow {
+                cs_optimized,
+                vs_optimized,
+                diff_pct,
+            },
+        )
     };
     report::Comparison {
         vs: table(&evals.vs),

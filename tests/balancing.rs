@@ -329,7 +329,11 @@ fn cancellation_from_another_thread_stops_a_long_run_within_100_ms() {
         let outcome = dcr::run::run(&job, &control);
         let stopped = Instant::now();
         canceller.join().unwrap();
-        assert_eq!(outcome.unwrap_err(), SolveError::Cancelled, "{solver}");
+        assert_eq!(
+            outcome.unwrap_err(),
+            SolveError::Cancelled.into(),
+            "{solver}"
+        );
         let raised = raised
             .lock()
             .unwrap()

@@ -68,6 +68,7 @@ pub struct Job {
     pub vs: SpeedProfile,
     pub cs: SpeedProfile,
     pub balance: BalanceSettings,
+    pub analysis: super::analysis::AnalysisSettings,
     pub max_points: usize,
 }
 
@@ -99,15 +100,19 @@ impl JobDocument {
             check_counterweights(&mut ck, &self.counterweights, &self.mechanism, limits);
         let sample_rate = self.sample_rate_hz;
         ck.positive("/sample_rate_hz", sample_rate);
-        let vs = check_vs(&mut ck, &self.speeds.vs);
+        let vs = super::analysis::ramp(&mut ck, "/speeds/vs", &self.speeds.vs);
         let cs = check_cs(&mut ck, &self.speeds.cs);
+        let analysis = super::analysis::check_analysis(&mut ck, &self.analysis, &self.speeds);
         if ck.is_clean() {
-            let total = vs.sample_count(sample_rate) + cs.sample_count(sample_rate);
+            let total = vs.sample_count(sample_rate)
+                + cs.sample_count(sample_rate)
+                + analysis.time_steps(sample_rate);
             if total > limits.max_samples {
                 ck.fail(
                     "/sample_rate_hz",
                     format!(
-                        "the evaluation profiles need {total} samples at this rate; the cap is {} samples per job",
+                        "the evaluation profiles and time responses need {total} samples at this rate; \
+                         the cap is {} samples per job",
                         limits.max_samples
                     ),
                 );
@@ -146,6 +151,7 @@ impl JobDocument {
             vs,
             cs,
             balance,
+            analysis,
             max_points: self.max_points,
         })
     }
@@ -470,19 +476,6 @@ fn check_counterweights(
             }
         })
         .collect()
-}
-
-fn check_vs(ck: &mut Checker, v: &VsDto) -> SpeedProfile {
-    ck.non_negative("/speeds/vs/from_rpm", v.from_rpm);
-    ck.non_negative("/speeds/vs/to_rpm", v.to_rpm);
-    ck.positive("/speeds/vs/ramp_s", v.ramp_s);
-    ck.non_negative("/speeds/vs/hold_s", v.hold_s);
-    SpeedProfile::Ramp {
-        omega_from: rpm_to_rad_s(v.from_rpm),
-        omega_to: rpm_to_rad_s(v.to_rpm),
-        ramp: v.ramp_s,
-        hold: v.hold_s,
-    }
 }
 
 fn check_cs(ck: &mut Checker, v: &CsDto) -> SpeedProfile {

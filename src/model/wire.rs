@@ -20,6 +20,9 @@ pub struct JobDocument {
     pub speeds: SpeedsDto,
     #[serde(default)]
     pub balance: BalanceDto,
+    /// `false` switches every analysis off, `true` (default) runs them all with defaults.
+    #[serde(default)]
+    pub analysis: Toggle<AnalysisDto>,
     /// Every trace series in the result is decimated to at most this many points.
     #[serde(default = "default_max_points")]
     pub max_points: usize,
@@ -215,7 +218,7 @@ pub struct SpeedsDto {
 }
 
 /// Variable-speed ramp (paper eq. 31).
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct VsDto {
     #[serde(default)]
@@ -378,4 +381,178 @@ pub enum NormalizeDto {
     #[default]
     Unbalanced,
     None,
+}
+
+/// An analysis switch: `false` turns it off, `true` runs it with defaults, an object
+/// runs it with those settings.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum Toggle<T> {
+    Switch(bool),
+    With(T),
+}
+
+impl<T: Default + Clone> Toggle<T> {
+    /// The settings to run with, or None when switched off.
+    pub fn settings(&self) -> Option<T> {
+        match self {
+            Toggle::Switch(false) => None,
+            Toggle::Switch(true) => Some(T::default()),
+            Toggle::With(t) => Some(t.clone()),
+        }
+    }
+}
+
+impl<T> Default for Toggle<T> {
+    fn default() -> Self {
+        Toggle::Switch(true)
+    }
+}
+
+/// `analysis`: the vibration analyses of the block on its mounts (SPEC §4), all on by
+/// default.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisDto {
+    #[serde(default)]
+    pub modal: Toggle<ModalDto>,
+    #[serde(default)]
+    pub frf: Toggle<FrfDto>,
+    #[serde(default)]
+    pub critical_speeds: Toggle<CriticalSpeedsDto>,
+    #[serde(default)]
+    pub response: Toggle<ResponseDto>,
+    #[serde(default)]
+    pub verification: Toggle<VerificationDto>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModalDto {}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrfDto {
+    #[serde(default = "default_f_min")]
+    pub f_min_hz: f64,
+    #[serde(default = "default_f_max")]
+    pub f_max_hz: f64,
+    #[serde(default = "default_frf_points")]
+    pub points: usize,
+    /// Driving point in the engine frame (mm); default the crank bearing of mechanism 1.
+    #[serde(default)]
+    pub point_mm: Option<[f64; 3]>,
+    /// Also return the 6×6 COG mobility magnitudes.
+    #[serde(default)]
+    pub full_matrix: bool,
+    /// The output the modal participation is computed for: `Yx`, `Yy` or `Yz`.
+    #[serde(default = "default_participation")]
+    pub participation_output: String,
+}
+
+fn default_f_min() -> f64 {
+    0.5
+}
+fn default_f_max() -> f64 {
+    100.0
+}
+fn default_frf_points() -> usize {
+    2000
+}
+fn default_participation() -> String {
+    "Yx".into()
+}
+
+impl Default for FrfDto {
+    fn default() -> Self {
+        FrfDto {
+            f_min_hz: default_f_min(),
+            f_max_hz: default_f_max(),
+            points: default_frf_points(),
+            point_mm: None,
+            full_matrix: false,
+            participation_output: default_participation(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CriticalSpeedsDto {
+    #[serde(default = "default_max_order")]
+    pub max_order: u32,
+    #[serde(default = "default_margin")]
+    pub margin_pct: f64,
+    /// Operating range [from, to] (rpm); default the VS profile's range.
+    #[serde(default)]
+    pub rpm_range: Option<[f64; 2]>,
+}
+
+fn default_max_order() -> u32 {
+    4
+}
+fn default_margin() -> f64 {
+    10.0
+}
+
+impl Default for CriticalSpeedsDto {
+    fn default() -> Self {
+        CriticalSpeedsDto {
+            max_order: default_max_order(),
+            margin_pct: default_margin(),
+            rpm_range: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResponseDto {
+    /// Default: the paper's §3.3, 0 → 5000 rpm in 1 s, then hold until 2 s.
+    #[serde(default = "default_response_profile")]
+    pub profile: VsDto,
+    /// Spectra over the last this many seconds.
+    #[serde(default = "default_steady_window")]
+    pub steady_window_s: f64,
+    /// Dominant spectral peaks per velocity component.
+    #[serde(default = "default_peaks")]
+    pub peaks: usize,
+}
+
+fn default_response_profile() -> VsDto {
+    VsDto {
+        hold_s: 1.0,
+        ..VsDto::default()
+    }
+}
+fn default_steady_window() -> f64 {
+    1.0
+}
+fn default_peaks() -> usize {
+    5
+}
+
+impl Default for ResponseDto {
+    fn default() -> Self {
+        ResponseDto {
+            profile: default_response_profile(),
+            steady_window_s: default_steady_window(),
+            peaks: default_peaks(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct VerificationDto {
+    /// Constant crank speed (rpm); default `speeds.cs.rpm`.
+    #[serde(default)]
+    pub rpm: Option<f64>,
+    /// Comparison window (s), rounded to whole revolutions; default 10 revolutions.
+    #[serde(default)]
+    pub window_s: Option<f64>,
+    /// Integrate from rest for this long before the window. Default: start from the
+    /// periodic steady state of the discretised system (no transient to wait for).
+    #[serde(default)]
+    pub settle_s: Option<f64>,
 }

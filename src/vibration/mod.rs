@@ -39,7 +39,7 @@ pub use summary::{
     CaseSummary, ChannelStats, MountForceStats, Reduction, ResponseSummary, SpectralPeak, Spectrum,
     SummaryOptions, Traces, reduction, reduction_pct, response_cases, response_summary,
 };
-pub use verification::{Verification, settling_time_s, verification};
+pub use verification::{Start, Verification, settling_time_s, verification};
 
 /// Names of the six degrees of freedom, in the order of the state vector x.
 pub const DOF_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];

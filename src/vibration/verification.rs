@@ -15,10 +15,25 @@ use super::response::State;
 use super::{Discretised, Modal, System, VibrationError};
 use crate::units::MM_S_PER_M_S;
 
+/// Where the time integration of the verification starts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Start {
+    /// From rest, integrated for `settle_s` before the window: the literal procedure,
+    /// which on a lightly damped block needs a long settle (≈ 69 s for the preset).
+    Rest { settle_s: f64 },
+    /// From the periodic steady state of the discretised system: z₀ = (I − Φᴾ)⁻¹ d with
+    /// d the state after one period from rest and Φᴾ the one-period transition. Still a
+    /// pure time-domain result (no FRF), exact for the discretisation, with no transient
+    /// left to decay.
+    PeriodicSteadyState,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Verification {
     pub rpm: f64,
-    /// Time integrated from rest before the comparison window (s).
+    pub start: Start,
+    /// Time integrated from the start before the comparison window (s).
     pub settle_s: f64,
     /// The comparison window, a whole number of excitation periods (s).
     pub window_s: f64,
@@ -49,9 +64,13 @@ pub fn verification(
     discretised: &Discretised,
     period: &[[f64; 6]],
     rpm: f64,
-    settle_s: f64,
+    start: Start,
     window_s: f64,
 ) -> Result<Verification, VibrationError> {
+    let settle_s = match start {
+        Start::Rest { settle_s } => settle_s,
+        Start::PeriodicSteadyState => 0.0,
+    };
     let invalid = |name, value, reason| VibrationError::InvalidParameter {
         name,
         value,
@@ -90,7 +109,10 @@ pub fn verification(
     let window_steps = periods * np;
     let settle_steps = (settle_s / t_period).ceil() as usize * np;
     let total = settle_steps + window_steps;
-    let mut z = State::zeros();
+    let mut z = match start {
+        Start::Rest { .. } => State::zeros(),
+        Start::PeriodicSteadyState => periodic_state(discretised, period)?,
+    };
     let mut sum_sq = [0.0; 3];
     for k in 0..total {
         if k >= settle_steps {
@@ -112,12 +134,45 @@ pub fn verification(
     });
     Ok(Verification {
         rpm,
+        start,
         settle_s: settle_steps as f64 * dt,
         window_s: window_steps as f64 * dt,
         time_domain_rms_mm_s: time_rms,
         harmonic_rms_mm_s: harmonic,
         diff_pct,
     })
+}
+
+/// z₀ with z(T) = z₀ under the periodic excitation: z(T) = Φᴾ z₀ + d, so
+/// z₀ = (I − Φᴾ)⁻¹ d. Φᴾ by repeated squaring (⌈log₂ P⌉ products of 12×12 matrices).
+fn periodic_state(discretised: &Discretised, period: &[[f64; 6]]) -> Result<State, VibrationError> {
+    let np = period.len();
+    let mut d = State::zeros();
+    for k in 0..np {
+        let f0 = Vector6::from(period[k]);
+        let f1 = Vector6::from(period[(k + 1) % np]);
+        d = discretised.step(&d, &f0, &f1);
+    }
+    let (mut power, mut base, mut e) = (
+        nalgebra::SMatrix::<f64, 12, 12>::identity(),
+        discretised.phi,
+        np,
+    );
+    while e > 0 {
+        if e & 1 == 1 {
+            power *= base;
+        }
+        base *= base;
+        e >>= 1;
+    }
+    (nalgebra::SMatrix::<f64, 12, 12>::identity() - power)
+        .lu()
+        .solve(&d)
+        .ok_or(VibrationError::InvalidParameter {
+            name: "period",
+            value: np as f64,
+            reason: "an undamped mode makes the periodic steady state undefined",
+        })
 }
 
 /// RMS (mm/s) of the steady-state COG velocity under the periodic excitation `period`

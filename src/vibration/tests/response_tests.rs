@@ -5,8 +5,8 @@ use std::f64::consts::PI;
 
 use super::{coupled_block, preset_block, rel, symmetric_block};
 use crate::vibration::{
-    Discretised, SummaryOptions, System, VibrationError, modal, reduction_pct, response_summary,
-    settling_time_s, simulate, verification,
+    Discretised, Start, SummaryOptions, System, VibrationError, modal, reduction_pct,
+    response_summary, settling_time_s, simulate, verification,
 };
 
 /// A rotating unbalance m·e·ω² at `point` (m from the COG) plus a second-order x force,
@@ -157,7 +157,15 @@ fn verification_matches_the_harmonic_solution_on_the_preset_at_2000_rpm() {
         .map(|i| unbalance_wrench(i as f64 * dt, omega, &point))
         .collect();
     let d = Discretised::new(&system, dt).unwrap();
-    let v = verification(&system, &d, &period, rpm, settle, 1.5).unwrap();
+    let v = verification(
+        &system,
+        &d,
+        &period,
+        rpm,
+        Start::Rest { settle_s: settle },
+        1.5,
+    )
+    .unwrap();
     assert!((v.window_s - 1.5).abs() < 1e-9);
     for c in 0..3 {
         assert!(v.diff_pct[c].abs() < 0.5, "{v:?}");
@@ -165,6 +173,18 @@ fn verification_matches_the_harmonic_solution_on_the_preset_at_2000_rpm() {
     // Fz = 0 and the moments' z-coupling vanish in the preset: Yz is zero both ways.
     assert!(v.harmonic_rms_mm_s[2] < 1e-9 && v.time_domain_rms_mm_s[2] < 1e-9);
     assert!(v.harmonic_rms_mm_s[0] > 0.1);
+    // The periodic steady state of the discretised system is where the 69 s settle is
+    // heading: the same RMS to the 1e-3 transient left after it (in quadrature, 1e-6).
+    let p = verification(&system, &d, &period, rpm, Start::PeriodicSteadyState, 1.5).unwrap();
+    for c in 0..2 {
+        assert!(
+            (p.time_domain_rms_mm_s[c] - v.time_domain_rms_mm_s[c]).abs()
+                < 1e-5 * v.time_domain_rms_mm_s[c],
+            "{p:?} vs {v:?}"
+        );
+        assert!(p.diff_pct[c].abs() < 0.5);
+    }
+    assert_eq!(p.settle_s, 0.0);
 }
 
 #[test]
@@ -186,19 +206,40 @@ fn rejects_bad_time_response_input() {
     // 250 samples at 1e-4 s is 25 ms, not a whole number of 30 ms revolutions at 2000 rpm.
     let period = vec![[1.0; 6]; 250];
     assert!(matches!(
-        verification(&system, &d, &period, 2000.0, 1.0, 1.0),
+        verification(
+            &system,
+            &d,
+            &period,
+            2000.0,
+            Start::Rest { settle_s: 1.0 },
+            1.0
+        ),
         Err(VibrationError::InvalidParameter { .. })
     ));
     let period = vec![[1.0; 6]; 300];
     assert!(matches!(
-        verification(&system, &d, &period, 2000.0, -1.0, 1.0),
+        verification(
+            &system,
+            &d,
+            &period,
+            2000.0,
+            Start::Rest { settle_s: -1.0 },
+            1.0
+        ),
         Err(VibrationError::InvalidParameter {
             name: "settle_s",
             ..
         })
     ));
     assert!(matches!(
-        verification(&system, &d, &period, 0.0, 1.0, 1.0),
+        verification(
+            &system,
+            &d,
+            &period,
+            0.0,
+            Start::Rest { settle_s: 1.0 },
+            1.0
+        ),
         Err(VibrationError::InvalidParameter { name: "rpm", .. })
     ));
     let states = vec![[0.0; 12]; 10];

@@ -1,6 +1,8 @@
 //! The result document (SPEC §5 table): the paths portal code reads. Units are those of
 //! the paper's tables: forces in N, moments in N·mm, time in s.
 
+pub mod vibration;
+
 use crate::balancing::SolverReport;
 pub use crate::evaluation::PerProfile;
 use crate::evaluation::ProfileEvaluation;
@@ -38,22 +40,34 @@ pub fn reduction_pct(before: f64, after: f64, scale: f64) -> Option<f64> {
     (before > 1e-12 * scale).then(|| (before - after) / before * 100.0)
 }
 
-pub fn rms_table(unbalanced: &RmsValues, balanced: &RmsValues) -> RmsTable {
-    let (u, b) = (report_units(unbalanced), report_units(balanced));
+/// Rows of a two-column table in report units: `row(before, after, change %)` per
+/// component, the percentage relative to `before` (null where `before` is zero within its
+/// group's norm).
+pub fn paired_rows<T>(
+    before: &RmsValues,
+    after: &RmsValues,
+    row: impl Fn(f64, f64, Option<f64>) -> T,
+) -> BTreeMap<&'static str, T> {
+    let (u, b) = (report_units(before), report_units(after));
     ROWS.iter()
         .enumerate()
         .map(|(i, name)| {
             let scale = if i < 3 || i == 6 { u[6] } else { u[7] };
-            (
-                *name,
-                RmsRow {
-                    unbalanced: u[i],
-                    balanced: b[i],
-                    reduction_pct: reduction_pct(u[i], b[i], scale),
-                },
-            )
+            (*name, row(u[i], b[i], reduction_pct(u[i], b[i], scale)))
         })
         .collect()
+}
+
+pub fn rms_table(unbalanced: &RmsValues, balanced: &RmsValues) -> RmsTable {
+    paired_rows(
+        unbalanced,
+        balanced,
+        |unbalanced, balanced, reduction_pct| RmsRow {
+            unbalanced,
+            balanced,
+            reduction_pct,
+        },
+    )
 }
 
 /// Shaking traces of one profile, decimated (Figs. 3, 4).
@@ -149,6 +163,9 @@ pub struct ResultDocument {
     pub balance: Option<BalanceSection>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub comparison: Option<Comparison>,
+    /// `modal`, `frf`, `critical_speeds`, `response`, `verification` at the top level.
+    #[serde(flatten)]
+    pub vibration: vibration::VibrationSections,
 }
 
 /// Table 2 row, plus the certified optimum's mass for the same counterweight.
