@@ -36,6 +36,8 @@ pub enum Command {
         /// Preset name: `paper`.
         name: String,
     },
+    /// Serve the HTTP API with its durable job queue and workers.
+    Serve(crate::config::ServeConfig),
 }
 
 /// Why a command failed; `exit_code` tells the shell.
@@ -109,5 +111,6 @@ pub fn execute(command: &Command) -> Result<String, CliError> {
         Command::Preset { name } => presets::preset(name)
             .map(|p| p.trim_end().to_string())
             .ok_or_else(|| CliError::UnknownPreset(name.clone())),
+        Command::Serve(_) => unreachable!("`serve` runs in main on the async runtime"),
     }
 }

@@ -8,7 +8,14 @@ use serde_json::Value;
 /// Parse, resolve the preset, deserialise and validate one job document, including the
 /// block on its mounts when an analysis needs it.
 pub fn parse_job(text: &str, limits: &Limits) -> Result<Job, ValidationError> {
-    let job = resolve(text)?.validate(limits)?;
+    let value: Value = serde_json::from_str(text)
+        .map_err(|e| ValidationError::single("", format!("malformed JSON: {e}")))?;
+    parse_value(value, limits)
+}
+
+/// [`parse_job`] for a document already parsed as JSON.
+pub fn parse_value(value: Value, limits: &Limits) -> Result<Job, ValidationError> {
+    let job = resolve_value(value)?.validate(limits)?;
     if job.analysis.needs_block() {
         crate::vibration::System::assemble(&job.block).map_err(block_violation)?;
     }
@@ -28,17 +35,25 @@ fn block_violation(e: crate::vibration::VibrationError) -> ValidationError {
     ValidationError::single(pointer, e.to_string())
 }
 
-/// Parse and resolve the preset, without the semantic checks.
-pub fn resolve(text: &str) -> Result<JobDocument, ValidationError> {
-    let value: Value = serde_json::from_str(text)
-        .map_err(|e| ValidationError::single("", format!("malformed JSON: {e}")))?;
-    resolve_value(value)
-}
-
 /// A document with `"preset": NAME` is the preset with the rest of the document merged
-/// over it as a JSON merge patch: objects merge key by key, `null` removes a key, any
-/// other value (arrays included) replaces.
+/// over it as a JSON merge patch: objects merge key by key, any other value (arrays
+/// included) replaces. **Decision:** `null` is rejected rather than deleting a key (RFC
+/// 7396): deleting a preset value only ever yields a default or a missing field, and a
+/// null where a number belongs is far more often a client bug.
 pub fn resolve_value(mut value: Value) -> Result<JobDocument, ValidationError> {
+    let mut nulls = Vec::new();
+    find_nulls(&value, &mut String::new(), &mut nulls);
+    if !nulls.is_empty() {
+        return Err(ValidationError {
+            violations: nulls
+                .into_iter()
+                .map(|pointer| crate::model::Violation {
+                    pointer,
+                    message: "null is not allowed: omit the field to keep the preset's or the default value".into(),
+                })
+                .collect(),
+        });
+    }
     let Some(object) = value.as_object_mut() else {
         return Err(ValidationError::single(
             "",
@@ -71,6 +86,29 @@ pub fn resolve_value(mut value: Value) -> Result<JobDocument, ValidationError> {
     };
     serde_path_to_error::deserialize(merged)
         .map_err(|e| ValidationError::single(json_pointer(e.path()), e.inner().to_string()))
+}
+
+fn find_nulls(value: &Value, at: &mut String, out: &mut Vec<String>) {
+    let len = at.len();
+    match value {
+        Value::Null => out.push(at.clone()),
+        Value::Array(items) => {
+            for (i, v) in items.iter().enumerate() {
+                at.push_str(&format!("/{i}"));
+                find_nulls(v, at, out);
+                at.truncate(len);
+            }
+        }
+        Value::Object(map) => {
+            for (k, v) in map {
+                at.push('/');
+                at.push_str(&k.replace('~', "~0").replace('/', "~1"));
+                find_nulls(v, at, out);
+                at.truncate(len);
+            }
+        }
+        _ => {}
+    }
 }
 
 /// RFC 7396 JSON merge patch.

@@ -7,13 +7,17 @@
 pub mod analysis;
 pub mod balancing;
 pub mod cli;
+pub mod config;
 pub mod document;
 pub mod evaluation;
+pub mod http;
+pub mod jobs;
 pub mod mechanism;
 pub mod model;
 pub mod presets;
 pub mod report;
 pub mod run;
+pub mod server;
 pub mod telemetry;
 pub mod units;
 pub mod vibration;

@@ -1,9 +1,19 @@
 use clap::Parser;
-use dcr::cli::{Cli, execute};
+use dcr::cli::{Cli, Command, execute};
 use std::io::Write;
 
 fn main() {
     let cli = Cli::parse();
+    if let Command::Serve(config) = cli.command {
+        dcr::telemetry::init(cli.log_json, "info");
+        let runtime = tokio::runtime::Runtime::new().expect("the async runtime starts");
+        if let Err(e) = runtime.block_on(dcr::server::serve(config)) {
+            tracing::error!(error = format!("{e:#}"), "dcr serve failed");
+            eprintln!("error: {e:#}");
+            std::process::exit(1);
+        }
+        return;
+    }
     // One-shot commands keep stderr for errors; `RUST_LOG=info` shows timings.
     dcr::telemetry::init(cli.log_json, "warn");
     match execute(&cli.command) {

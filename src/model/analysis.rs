@@ -52,7 +52,6 @@ pub struct AnalysisSettings {
     pub verification: Option<VerificationSettings>,
 }
 
-pub const MAX_FRF_POINTS: usize = 100_000;
 pub const MAX_ORDER: u32 = 64;
 
 impl AnalysisSettings {
@@ -95,6 +94,7 @@ pub(crate) fn check_analysis(
     ck: &mut Checker,
     a: &Toggle<AnalysisDto>,
     speeds: &SpeedsDto,
+    limits: &super::validate::Limits,
 ) -> AnalysisSettings {
     let Some(a) = a.settings() else {
         return AnalysisSettings {
@@ -116,10 +116,13 @@ pub(crate) fn check_analysis(
                 format!("must be > f_min_hz ({}), got {}", f.f_min_hz, f.f_max_hz),
             );
         }
-        if !(2..=MAX_FRF_POINTS).contains(&f.points) {
+        if !(2..=limits.max_frequency_points).contains(&f.points) {
             ck.fail(
                 format!("{at}/points"),
-                format!("must be in 2..={MAX_FRF_POINTS}, got {}", f.points),
+                format!(
+                    "must be in 2..={} (the frequency-point cap), got {}",
+                    limits.max_frequency_points, f.points
+                ),
             );
         }
         if let Some(p) = &f.point_mm {

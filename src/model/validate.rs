@@ -20,6 +20,8 @@ pub struct Limits {
     pub max_points: usize,
     /// Counterweights per job.
     pub max_counterweights: usize,
+    /// FRF grid points.
+    pub max_frequency_points: usize,
 }
 
 impl Default for Limits {
@@ -30,6 +32,7 @@ impl Default for Limits {
             max_swarm: 1_000,
             max_points: 100_000,
             max_counterweights: 8,
+            max_frequency_points: 100_000,
         }
     }
 }
@@ -102,7 +105,8 @@ impl JobDocument {
         ck.positive("/sample_rate_hz", sample_rate);
         let vs = super::analysis::ramp(&mut ck, "/speeds/vs", &self.speeds.vs);
         let cs = check_cs(&mut ck, &self.speeds.cs);
-        let analysis = super::analysis::check_analysis(&mut ck, &self.analysis, &self.speeds);
+        let analysis =
+            super::analysis::check_analysis(&mut ck, &self.analysis, &self.speeds, limits);
         if ck.is_clean() {
             let total = vs.sample_count(sample_rate)
                 + cs.sample_count(sample_rate)

@@ -3,14 +3,20 @@
 //! validated beyond its JSON type; [`super::validate`] turns it into domain types.
 
 use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
 /// A whole job document, after the preset (if any) has been merged in.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JobDocument {
+    /// Start from a built-in preset; every other field overrides it (JSON merge).
+    #[serde(default)]
+    pub preset: Option<PresetName>,
     #[serde(default)]
     pub kind: JobKind,
+    #[schema(required = false)]
     pub engine: EngineDto,
+    #[schema(required = false)]
     pub mechanism: MechanismDto,
     #[serde(default)]
     pub counterweights: Vec<CounterweightDto>,
@@ -28,6 +34,13 @@ pub struct JobDocument {
     pub max_points: usize,
 }
 
+/// Names of the built-in presets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PresetName {
+    Paper,
+}
+
 pub fn default_sample_rate() -> f64 {
     10_000.0
 }
@@ -36,7 +49,7 @@ pub fn default_max_points() -> usize {
     1000
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum JobKind {
     /// Optimise the counterweight masses, then analyse.
@@ -46,21 +59,27 @@ pub enum JobKind {
     Analyze,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EngineDto {
+    #[schema(required = false)]
     pub mass_kg: f64,
     #[serde(default)]
     pub cog_mm: [f64; 3],
+    #[schema(required = false)]
     pub inertia_kg_mm2: InertiaDto,
+    #[schema(required = false)]
     pub mounts: Vec<MountDto>,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InertiaDto {
+    #[schema(required = false)]
     pub xx: f64,
+    #[schema(required = false)]
     pub yy: f64,
+    #[schema(required = false)]
     pub zz: f64,
     #[serde(default)]
     pub xy: f64,
@@ -70,24 +89,33 @@ pub struct InertiaDto {
     pub zx: f64,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MountDto {
+    #[schema(required = false)]
     pub position_mm: [f64; 3],
+    #[schema(required = false)]
     pub stiffness_n_per_mm: [f64; 3],
+    #[schema(required = false)]
     pub damping_n_s_per_mm: [f64; 3],
     #[serde(default)]
     pub orientation_deg: [f64; 3],
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MechanismDto {
+    #[schema(required = false)]
     pub crank_mm: f64,
+    #[schema(required = false)]
     pub coupler_mm: f64,
+    #[schema(required = false)]
     pub rocker_mm: f64,
+    #[schema(required = false)]
     pub rocker_joint_mm: f64,
+    #[schema(required = false)]
     pub ground_mm: f64,
+    #[schema(required = false)]
     pub plane_spacing_mm: f64,
     #[serde(default)]
     pub branch: BranchDto,
@@ -95,10 +123,11 @@ pub struct MechanismDto {
     pub layout: LayoutDto,
     #[serde(default)]
     pub orientation_deg: [f64; 3],
+    #[schema(required = false)]
     pub links: LinksDto,
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum BranchDto {
     #[default]
@@ -107,7 +136,7 @@ pub enum BranchDto {
 }
 
 /// `layout`: a preset name or a list of placements.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(untagged)]
 pub enum LayoutDto {
     Preset(LayoutPreset),
@@ -120,7 +149,7 @@ impl Default for LayoutDto {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 pub enum LayoutPreset {
     #[serde(rename = "twin_180")]
     Twin180,
@@ -128,7 +157,7 @@ pub enum LayoutPreset {
     Mirrored,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlacementDto {
     #[serde(default)]
@@ -144,7 +173,7 @@ pub struct PlacementDto {
 }
 
 /// `z_mm`: one plane for the whole mechanism or one per link.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(untagged)]
 pub enum PlanesDto {
     Uniform(f64),
@@ -161,29 +190,40 @@ impl Default for PlanesDto {
     }
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LinksDto {
+    #[schema(required = false)]
     pub crank: LinkDto,
+    #[schema(required = false)]
     pub coupler: LinkDto,
+    #[schema(required = false)]
     pub rocker: LinkDto,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LinkDto {
+    #[schema(required = false)]
     pub mass_kg: f64,
+    #[schema(required = false)]
     pub cog_mm: [f64; 2],
+    #[schema(required = false)]
     pub inertia_kg_mm2: f64,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CounterweightDto {
+    #[schema(required = false)]
     pub name: String,
+    #[schema(required = false)]
     pub mechanism: i64,
+    #[schema(required = false)]
     pub link: String,
+    #[schema(required = false)]
     pub radius_mm: f64,
+    #[schema(required = false)]
     pub angle_deg: f64,
     #[serde(default = "default_min_kg")]
     pub min_kg: f64,
@@ -208,7 +248,7 @@ fn default_initial_kg() -> f64 {
     2.0
 }
 
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SpeedsDto {
     #[serde(default)]
@@ -218,7 +258,7 @@ pub struct SpeedsDto {
 }
 
 /// Variable-speed ramp (paper eq. 31).
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VsDto {
     #[serde(default)]
@@ -251,7 +291,7 @@ impl Default for VsDto {
 }
 
 /// Constant speed.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CsDto {
     #[serde(default = "default_cs_rpm")]
@@ -278,7 +318,7 @@ impl Default for CsDto {
 }
 
 /// `balance`: what to optimise and how (SPEC §3).
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BalanceDto {
     #[serde(default)]
@@ -322,7 +362,7 @@ impl Default for BalanceDto {
     }
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ModeDto {
     #[default]
@@ -330,7 +370,7 @@ pub enum ModeDto {
     Cs,
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverDto {
     #[default]
@@ -338,7 +378,7 @@ pub enum SolverDto {
     ParticleSwarm,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectiveDto {
     #[serde(default)]
@@ -366,7 +406,7 @@ impl Default for ObjectiveDto {
     }
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum MetricDto {
     #[default]
@@ -375,7 +415,7 @@ pub enum MetricDto {
     Peak,
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum NormalizeDto {
     #[default]
@@ -385,7 +425,7 @@ pub enum NormalizeDto {
 
 /// An analysis switch: `false` turns it off, `true` runs it with defaults, an object
 /// runs it with those settings.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(untagged)]
 pub enum Toggle<T> {
     Switch(bool),
@@ -411,7 +451,7 @@ impl<T> Default for Toggle<T> {
 
 /// `analysis`: the vibration analyses of the block on its mounts (SPEC §4), all on by
 /// default.
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AnalysisDto {
     #[serde(default)]
@@ -426,11 +466,11 @@ pub struct AnalysisDto {
     pub verification: Toggle<VerificationDto>,
 }
 
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ModalDto {}
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FrfDto {
     #[serde(default = "default_f_min")]
@@ -476,7 +516,7 @@ impl Default for FrfDto {
     }
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CriticalSpeedsDto {
     #[serde(default = "default_max_order")]
@@ -505,7 +545,7 @@ impl Default for CriticalSpeedsDto {
     }
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ResponseDto {
     /// Default: the paper's §3.3, 0 → 5000 rpm in 1 s, then hold until 2 s.
@@ -542,7 +582,7 @@ impl Default for ResponseDto {
     }
 }
 
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct VerificationDto {
     /// Constant crank speed (rpm); default `speeds.cs.rpm`.

@@ -1,0 +1,147 @@
+//! The job resource and its state machine.
+//!
+//! queued ──claim──▶ running ──complete──▶ succeeded
+//!   │                 │ ├──fail──────────▶ failed
+//!   │                 │ ├──cancelled─────▶ cancelled
+//!   │                 │ └──lease expired / released──▶ queued (next attempt)
+//!   └──cancel──▶ cancelled
+//!
+//! Only the holder of a running job's lease moves it on, and every such move is fenced on
+//! the attempt it claimed: a stale worker changes nothing.
+
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Queued,
+    Running,
+    Succeeded,
+    Failed,
+    Cancelled,
+}
+
+impl Status {
+    pub const ALL: [Status; 5] = [
+        Status::Queued,
+        Status::Running,
+        Status::Succeeded,
+        Status::Failed,
+        Status::Cancelled,
+    ];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Queued => "queued",
+            Status::Running => "running",
+            Status::Succeeded => "succeeded",
+            Status::Failed => "failed",
+            Status::Cancelled => "cancelled",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Status> {
+        Status::ALL.into_iter().find(|x| x.as_str() == s)
+    }
+
+    pub fn is_finished(self) -> bool {
+        matches!(self, Status::Succeeded | Status::Failed | Status::Cancelled)
+    }
+}
+
+/// Progress of a running optimisation, as last reported by its worker.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct JobProgress {
+    /// Fraction of the iteration budget used, 0…1 (1 when finished).
+    pub fraction: f64,
+    pub iteration: u64,
+    pub max_iters: u64,
+    pub evaluations: u64,
+    /// Best objective so far (null before the first iteration).
+    pub best_objective: Option<f64>,
+    /// Current phase: `queued`, `precompute`, `optimise`, `analyse`, `done`.
+    pub phase: String,
+}
+
+/// Why a job failed, kept with it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct JobError {
+    /// Machine-readable code: `timeout`, `solver`, `analysis`, `lease_expired`, `internal`.
+    pub code: String,
+    pub message: String,
+}
+
+/// A stored job, as the API shows it (the document and result are fetched apart).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct JobRecord {
+    pub id: String,
+    /// `balance` or `analyze`.
+    pub kind: String,
+    pub status: Status,
+    /// Claims so far; a job rescued after a crash runs as attempt 2.
+    pub attempt: i64,
+    pub progress: JobProgress,
+    pub error: Option<JobError>,
+    pub created_at: String,
+    pub started_at: Option<String>,
+    pub finished_at: Option<String>,
+    pub updated_at: String,
+    /// Set when a cancel was requested while running; the worker stops at its next
+    /// iteration.
+    pub cancel_requested: bool,
+    #[serde(skip)]
+    pub tenant: String,
+}
+
+/// A job to store: validated before it is accepted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewJob {
+    pub id: String,
+    pub tenant: String,
+    pub kind: String,
+    /// The job document as posted (preset reference and all), to run from.
+    pub document: String,
+    pub idempotency_key: Option<String>,
+    /// SHA-256 of the request body, to tell a replay from a different request.
+    pub request_hash: String,
+}
+
+/// A job claimed by a worker: its document and the attempt every update is fenced on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    pub id: String,
+    pub attempt: i64,
+    pub document: String,
+}
+
+/// What `insert` did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Inserted {
+    Created(JobRecord),
+    /// The same idempotency key with the same body: the job it created before.
+    Replayed(JobRecord),
+    /// The same key with a different body.
+    KeyConflict,
+}
+
+/// What a heartbeat learned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Heartbeat {
+    Held,
+    /// The lease is still ours but a cancel was requested.
+    CancelRequested,
+    /// The job was reclaimed or finished by someone else: stop, write nothing.
+    Lost,
+}
+
+/// Filter and page of `GET /v1/jobs`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ListQuery {
+    pub tenant: String,
+    pub status: Option<Status>,
+    pub kind: Option<String>,
+    /// Jobs created strictly before this cursor (from the previous page).
+    pub cursor: Option<(i64, String)>,
+    pub limit: usize,
+}

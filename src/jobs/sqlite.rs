@@ -1,0 +1,383 @@
+//! The embedded SQLite job store: WAL, `synchronous=FULL` (an acknowledged job survives a
+//! power loss), a busy timeout, and single-statement state changes so each is atomic
+//! under SQLite's one-writer lock.
+
+use super::model::*;
+use super::store::{Counts, JobStore, StoreError, StoreResult};
+use async_trait::async_trait;
+use sqlx::Row;
+use sqlx::sqlite::{
+    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteRow,
+    SqliteSynchronous,
+};
+use std::str::FromStr;
+use std::time::Duration;
+
+pub struct SqliteStore {
+    pool: SqlitePool,
+}
+
+pub(crate) fn now_ms() -> i64 {
+    chrono::Utc::now().timestamp_millis()
+}
+
+pub(crate) fn rfc3339(ms: i64) -> String {
+    chrono::DateTime::from_timestamp_millis(ms)
+        .unwrap_or_default()
+        .to_rfc3339_opts(chrono::SecondsFormat::Millis, true)
+}
+
+/// The columns of a [`JobRecord`], as a literal so queries stay static strings.
+macro_rules! record_columns {
+    () => {
+        "id, tenant, kind, status, attempt, cancel_requested, progress, error, created_at, started_at, \
+         finished_at, updated_at"
+    };
+}
+
+fn record(row: &SqliteRow) -> StoreResult<JobRecord> {
+    let status: String = row.try_get("status")?;
+    let progress: Option<String> = row.try_get("progress")?;
+    let error: Option<String> = row.try_get("error")?;
+    let corrupt = |what: &str, e: serde_json::Error| StoreError::Corrupt(format!("{what}: {e}"));
+    Ok(JobRecord {
+        id: row.try_get("id")?,
+        tenant: row.try_get("tenant")?,
+        kind: row.try_get("kind")?,
+        status: Status::parse(&status)
+            .ok_or_else(|| StoreError::Corrupt(format!("status '{status}'")))?,
+        attempt: row.try_get("attempt")?,
+        cancel_requested: row.try_get::<i64, _>("cancel_requested")? != 0,
+        progress: match progress {
+            Some(p) => serde_json::from_str(&p).map_err(|e| corrupt("progress", e))?,
+            None => JobProgress {
+                phase: "queued".into(),
+                ..JobProgress::default()
+            },
+        },
+        error: match error {
+            Some(e) => Some(serde_json::from_str(&e).map_err(|e| corrupt("error", e))?),
+            None => None,
+        },
+        created_at: rfc3339(row.try_get("created_at")?),
+        started_at: row.try_get::<Option<i64>, _>("started_at")?.map(rfc3339),
+        finished_at: row.try_get::<Option<i64>, _>("finished_at")?.map(rfc3339),
+        updated_at: rfc3339(row.try_get("updated_at")?),
+    })
+}
+
+fn to_json<T: serde::Serialize>(value: &T) -> String {
+    serde_json::to_string(value).expect("job metadata serialises")
+}
+
+impl SqliteStore {
+    /// Opens (creating if needed) the database at `url` (`sqlite://path` or
+    /// `sqlite::memory:`) and runs the migrations.
+    pub async fn connect(url: &str) -> StoreResult<SqliteStore> {
+        let options = SqliteConnectOptions::from_str(url)?
+            .create_if_missing(true)
+            .journal_mode(SqliteJournalMode::Wal)
+            .synchronous(SqliteSynchronous::Full)
+            .busy_timeout(Duration::from_secs(10));
+        // An in-memory database exists per connection: keep one.
+        let max = if url.contains(":memory:") { 1 } else { 8 };
+        let pool = SqlitePoolOptions::new()
+            .max_connections(max)
+            .connect_with(options)
+            .await?;
+        sqlx::migrate!("migrations/sqlite").run(&pool).await?;
+        Ok(SqliteStore { pool })
+    }
+
+    async fn fetch(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
+        let row = sqlx::query(concat!(
+            "SELECT ",
+            record_columns!(),
+            " FROM jobs WHERE id = ? AND tenant = ?"
+        ))
+        .bind(id)
+        .bind(tenant)
+        .fetch_optional(&self.pool)
+        .await?;
+        row.as_ref().map(record).transpose()
+    }
+}
+
+#[async_trait]
+impl JobStore for SqliteStore {
+    async fn insert(&self, job: NewJob) -> StoreResult<Inserted> {
+        let now = now_ms();
+        let done = sqlx::query(
+            "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at)
+             VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?)
+             ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING",
+        )
+        .bind(&job.id)
+        .bind(&job.tenant)
+        .bind(&job.kind)
+        .bind(&job.document)
+        .bind(&job.idempotency_key)
+        .bind(&job.request_hash)
+        .bind(now)
+        .bind(now)
+        .execute(&self.pool)
+        .await?;
+        if done.rows_affected() == 1 {
+            let created = self.fetch(&job.tenant, &job.id).await?;
+            return created
+                .map(Inserted::Created)
+                .ok_or_else(|| StoreError::Corrupt("inserted job not found".into()));
+        }
+        let row = sqlx::query(concat!(
+            "SELECT ",
+            record_columns!(),
+            ", request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
+        ))
+        .bind(&job.tenant)
+        .bind(&job.idempotency_key)
+        .fetch_one(&self.pool)
+        .await?;
+        let hash: String = row.try_get("request_hash")?;
+        Ok(if hash == job.request_hash {
+            Inserted::Replayed(record(&row)?)
+        } else {
+            Inserted::KeyConflict
+        })
+    }
+
+    async fn get(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
+        self.fetch(tenant, id).await
+    }
+
+    async fn result(&self, tenant: &str, id: &str) -> StoreResult<Option<String>> {
+        let row = sqlx::query(
+            "SELECT result FROM jobs WHERE id = ? AND tenant = ? AND status = 'succeeded'",
+        )
+        .bind(id)
+        .bind(tenant)
+        .fetch_optional(&self.pool)
+        .await?;
+        Ok(match row {
+            Some(r) => r.try_get("result")?,
+            None => None,
+        })
+    }
+
+    async fn list(&self, q: &ListQuery) -> StoreResult<(Vec<JobRecord>, Option<(i64, String)>)> {
+        let (before_ms, before_id) = q.cursor.clone().unwrap_or((i64::MAX, String::new()));
+        let rows = sqlx::query(concat!(
+            "SELECT ",
+            record_columns!(),
+            " FROM jobs
+             WHERE tenant = ?1 AND (?2 IS NULL OR status = ?2) AND (?3 IS NULL OR kind = ?3)
+               AND (created_at < ?4 OR (created_at = ?4 AND (?5 = '' OR id < ?5)))
+             ORDER BY created_at DESC, id DESC LIMIT ?6"
+        ))
+        .bind(&q.tenant)
+        .bind(q.status.map(Status::as_str))
+        .bind(&q.kind)
+        .bind(before_ms)
+        .bind(&before_id)
+        .bind(q.limit as i64 + 1)
+        .fetch_all(&self.pool)
+        .await?;
+        let mut out = Vec::with_capacity(rows.len());
+        let mut created = Vec::with_capacity(rows.len());
+        for r in &rows {
+            created.push(r.try_get::<i64, _>("created_at")?);
+            out.push(record(r)?);
+        }
+        let next = if out.len() > q.limit {
+            out.truncate(q.limit);
+            let last = &out[q.limit - 1];
+            Some((created[q.limit - 1], last.id.clone()))
+        } else {
+            None
+        };
+        Ok((out, next))
+    }
+
+    async fn claim(&self, worker: &str, lease_ms: i64) -> StoreResult<Option<Claim>> {
+        let now = now_ms();
+        let row = sqlx::query(
+            "UPDATE jobs SET status = 'running', attempt = attempt + 1, lease_owner = ?1,
+                    lease_expires_at = ?2, started_at = COALESCE(started_at, ?3), updated_at = ?3
+             WHERE id = (SELECT id FROM jobs WHERE status = 'queued' ORDER BY created_at, id LIMIT 1)
+               AND status = 'queued'
+             RETURNING id, attempt, document",
+        )
+        .bind(worker)
+        .bind(now + lease_ms)
+        .bind(now)
+        .fetch_optional(&self.pool)
+        .await?;
+        row.map(|r| {
+            Ok(Claim {
+                id: r.try_get("id")?,
+                attempt: r.try_get("attempt")?,
+                document: r.try_get("document")?,
+            })
+        })
+        .transpose()
+    }
+
+    async fn heartbeat(&self, id: &str, attempt: i64, lease_ms: i64) -> StoreResult<Heartbeat> {
+        let now = now_ms();
+        let row = sqlx::query(
+            "UPDATE jobs SET lease_expires_at = ?1 WHERE id = ?2 AND attempt = ?3 AND status = 'running'
+             RETURNING cancel_requested",
+        )
+        .bind(now + lease_ms)
+        .bind(id)
+        .bind(attempt)
+        .fetch_optional(&self.pool)
+        .await?;
+        Ok(match row {
+            None => Heartbeat::Lost,
+            Some(r) if r.try_get::<i64, _>("cancel_requested")? != 0 => Heartbeat::CancelRequested,
+            Some(_) => Heartbeat::Held,
+        })
+    }
+
+    async fn progress(&self, id: &str, attempt: i64, progress: &JobProgress) -> StoreResult<bool> {
+        let done = sqlx::query(
+            "UPDATE jobs SET progress = ?1, updated_at = ?2 WHERE id = ?3 AND attempt = ?4 AND status = 'running'",
+        )
+        .bind(to_json(progress))
+        .bind(now_ms())
+        .bind(id)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    async fn complete(
+        &self,
+        id: &str,
+        attempt: i64,
+        result: &str,
+        progress: &JobProgress,
+    ) -> StoreResult<bool> {
+        let now = now_ms();
+        let done = sqlx::query(
+            "UPDATE jobs SET status = 'succeeded', result = ?1, progress = ?2, finished_at = ?3, updated_at = ?3,
+                    lease_owner = NULL, lease_expires_at = NULL
+             WHERE id = ?4 AND attempt = ?5 AND status = 'running'",
+        )
+        .bind(result)
+        .bind(to_json(progress))
+        .bind(now)
+        .bind(id)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    async fn fail(&self, id: &str, attempt: i64, error: &JobError) -> StoreResult<bool> {
+        let now = now_ms();
+        let done = sqlx::query(
+            "UPDATE jobs SET status = 'failed', error = ?1, finished_at = ?2, updated_at = ?2,
+                    lease_owner = NULL, lease_expires_at = NULL
+             WHERE id = ?3 AND attempt = ?4 AND status = 'running'",
+        )
+        .bind(to_json(error))
+        .bind(now)
+        .bind(id)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    async fn mark_cancelled(&self, id: &str, attempt: i64) -> StoreResult<bool> {
+        let now = now_ms();
+        let done = sqlx::query(
+            "UPDATE jobs SET status = 'cancelled', finished_at = ?1, updated_at = ?1,
+                    lease_owner = NULL, lease_expires_at = NULL
+             WHERE id = ?2 AND attempt = ?3 AND status = 'running'",
+        )
+        .bind(now)
+        .bind(id)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    async fn release(&self, id: &str, attempt: i64) -> StoreResult<bool> {
+        let done = sqlx::query(
+            "UPDATE jobs SET status = 'queued', attempt = attempt - 1, lease_owner = NULL, lease_expires_at = NULL,
+                    updated_at = ?1
+             WHERE id = ?2 AND attempt = ?3 AND status = 'running'",
+        )
+        .bind(now_ms())
+        .bind(id)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    async fn cancel(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
+        let now = now_ms();
+        sqlx::query(
+            "UPDATE jobs SET
+                 status = CASE WHEN status = 'queued' THEN 'cancelled' ELSE status END,
+                 finished_at = CASE WHEN status = 'queued' THEN ?1 ELSE finished_at END,
+                 cancel_requested = CASE WHEN status = 'running' THEN 1 ELSE cancel_requested END,
+                 updated_at = ?1
+             WHERE id = ?2 AND tenant = ?3 AND status IN ('queued', 'running')",
+        )
+        .bind(now)
+        .bind(id)
+        .bind(tenant)
+        .execute(&self.pool)
+        .await?;
+        self.fetch(tenant, id).await
+    }
+
+    async fn rescue_expired(&self, max_attempts: i64) -> StoreResult<u64> {
+        let now = now_ms();
+        let failed = sqlx::query(
+            "UPDATE jobs SET status = 'failed', error = ?1, finished_at = ?2, updated_at = ?2,
+                    lease_owner = NULL, lease_expires_at = NULL
+             WHERE status = 'running' AND lease_expires_at < ?2 AND attempt >= ?3",
+        )
+        .bind(to_json(&JobError {
+            code: "lease_expired".into(),
+            message: format!(
+                "the job's worker stopped responding on each of {max_attempts} attempts"
+            ),
+        }))
+        .bind(now)
+        .bind(max_attempts)
+        .execute(&self.pool)
+        .await?;
+        let requeued = sqlx::query(
+            "UPDATE jobs SET status = CASE WHEN cancel_requested = 1 THEN 'cancelled' ELSE 'queued' END,
+                    finished_at = CASE WHEN cancel_requested = 1 THEN ?1 ELSE finished_at END,
+                    lease_owner = NULL, lease_expires_at = NULL, updated_at = ?1
+             WHERE status = 'running' AND lease_expires_at < ?1",
+        )
+        .bind(now)
+        .execute(&self.pool)
+        .await?;
+        Ok(failed.rows_affected() + requeued.rows_affected())
+    }
+
+    async fn counts(&self) -> StoreResult<Counts> {
+        let rows = sqlx::query("SELECT status, COUNT(*) AS n FROM jobs GROUP BY status")
+            .fetch_all(&self.pool)
+            .await?;
+        let mut by_status = Vec::new();
+        for r in rows {
+            let s: String = r.try_get("status")?;
+            if let Some(status) = Status::parse(&s) {
+                by_status.push((status, r.try_get("n")?));
+            }
+        }
+        Ok(Counts { by_status })
+    }
+}

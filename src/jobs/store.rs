@@ -1,0 +1,83 @@
+//! The job store: the one place job state lives. SQLite is the embedded default; a
+//! PostgreSQL backend implements the same trait for several nodes on one database.
+
+use super::model::*;
+use async_trait::async_trait;
+
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("database error: {0}")]
+    Database(#[from] sqlx::Error),
+    #[error("migration failed: {0}")]
+    Migrate(#[from] sqlx::migrate::MigrateError),
+    #[error("stored data is corrupt: {0}")]
+    Corrupt(String),
+}
+
+pub type StoreResult<T> = Result<T, StoreError>;
+
+/// Counts for readiness, metrics and back-pressure.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Counts {
+    pub by_status: Vec<(Status, i64)>,
+}
+
+impl Counts {
+    pub fn of(&self, status: Status) -> i64 {
+        self.by_status
+            .iter()
+            .find(|(s, _)| *s == status)
+            .map_or(0, |(_, n)| *n)
+    }
+}
+
+#[async_trait]
+pub trait JobStore: Send + Sync + 'static {
+    /// Stores a new job, committed before this returns (the 202 is sent after).
+    async fn insert(&self, job: NewJob) -> StoreResult<Inserted>;
+
+    async fn get(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>>;
+
+    /// The result document of a succeeded job.
+    async fn result(&self, tenant: &str, id: &str) -> StoreResult<Option<String>>;
+
+    /// Newest first; the second value is the cursor of the next page.
+    async fn list(&self, query: &ListQuery)
+    -> StoreResult<(Vec<JobRecord>, Option<(i64, String)>)>;
+
+    /// Claims the oldest queued job: running, attempt + 1, leased to `worker` for `lease_ms`.
+    async fn claim(&self, worker: &str, lease_ms: i64) -> StoreResult<Option<Claim>>;
+
+    /// Extends the lease of (id, attempt); tells whether a cancel was requested.
+    async fn heartbeat(&self, id: &str, attempt: i64, lease_ms: i64) -> StoreResult<Heartbeat>;
+
+    /// Records progress of (id, attempt); false when fenced out.
+    async fn progress(&self, id: &str, attempt: i64, progress: &JobProgress) -> StoreResult<bool>;
+
+    /// running → succeeded with its result, fenced on the attempt.
+    async fn complete(
+        &self,
+        id: &str,
+        attempt: i64,
+        result: &str,
+        progress: &JobProgress,
+    ) -> StoreResult<bool>;
+
+    /// running → failed, fenced on the attempt.
+    async fn fail(&self, id: &str, attempt: i64, error: &JobError) -> StoreResult<bool>;
+
+    /// running → cancelled (a cancel the worker honoured), fenced on the attempt.
+    async fn mark_cancelled(&self, id: &str, attempt: i64) -> StoreResult<bool>;
+
+    /// running → queued without costing an attempt (graceful shutdown), fenced.
+    async fn release(&self, id: &str, attempt: i64) -> StoreResult<bool>;
+
+    /// queued → cancelled at once; running → cancel requested. None for an unknown job.
+    async fn cancel(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>>;
+
+    /// Running jobs whose lease expired go back to the queue, or fail once they have
+    /// used `max_attempts`. Returns how many were rescued.
+    async fn rescue_expired(&self, max_attempts: i64) -> StoreResult<u64>;
+
+    async fn counts(&self) -> StoreResult<Counts>;
+}
