@@ -38,6 +38,8 @@ pub enum Command {
     },
     /// Serve the HTTP API with its durable job queue and workers.
     Serve(crate::config::ServeConfig),
+    /// Print the OpenAPI document (the committed copy is `openapi/openapi.json`).
+    Openapi,
 }
 
 /// Why a command failed; `exit_code` tells the shell.
@@ -112,5 +114,6 @@ pub fn execute(command: &Command) -> Result<String, CliError> {
             .map(|p| p.trim_end().to_string())
             .ok_or_else(|| CliError::UnknownPreset(name.clone())),
         Command::Serve(_) => unreachable!("`serve` runs in main on the async runtime"),
+        Command::Openapi => Ok(crate::http::openapi::document_text().trim_end().to_string()),
     }
 }

@@ -26,6 +26,15 @@ pub struct JobList {
     pub next_cursor: Option<String>,
 }
 
+/// One server-sent event of `GET /v1/jobs/{id}/events`.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct JobEventFrame {
+    /// `progress` while running, `status` for any other state (the last event is final).
+    pub event: String,
+    /// The job record (`JobRecord`) as JSON text.
+    pub data: String,
+}
+
 #[derive(Debug, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct WaitQuery {
@@ -66,11 +75,18 @@ fn is_json(headers: &HeaderMap) -> bool {
 #[utoipa::path(
     post, path = "/v1/jobs", tag = "jobs",
     request_body(content = crate::http::openapi::JobDocumentSchema, content_type = "application/json",
-        description = "A job document: the model, or `\"preset\": \"paper\"` with overriding fields (JSON merge)"),
+        description = "A job document: the model, or `\"preset\": \"paper\"` with overriding fields (JSON merge)",
+        example = json!({"preset": "paper", "analysis": false})),
     params(("Idempotency-Key" = Option<String>, Header, description = "Replays return the first job; a different body with the same key is 422")),
     responses(
         (status = 202, description = "Accepted and queued", body = JobRecord,
-            headers(("Location" = String, description = "The job's URL"))),
+            headers(("Location" = String, description = "The job's URL")),
+            links(
+                ("GetJob" = (operation_id = "get_job", parameters(("id" = "$response.body#/id")))),
+                ("GetResult" = (operation_id = "get_result", parameters(("id" = "$response.body#/id")))),
+                ("Events" = (operation_id = "events", parameters(("id" = "$response.body#/id")))),
+                ("Cancel" = (operation_id = "cancel", parameters(("id" = "$response.body#/id")))),
+            )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
@@ -364,7 +380,7 @@ pub async fn list(
     get, path = "/v1/jobs/{id}/events", tag = "jobs",
     params(("id" = String, Path, description = "Job id")),
     responses(
-        (status = 200, description = "An event stream of `JobRecord`s (`event: progress|status`)", content_type = "text/event-stream", body = String),
+        (status = 200, description = "An event stream: each event (`progress` or `status`) carries the job record as JSON", content_type = "text/event-stream", body = JobEventFrame),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
     )

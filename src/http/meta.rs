@@ -13,7 +13,7 @@ use std::sync::atomic::Ordering;
 /// A built-in preset: a complete job document.
 #[utoipa::path(
     get, path = "/v1/presets/{name}", tag = "presets",
-    params(("name" = String, Path, description = "Preset name: `paper`")),
+    params(("name" = String, Path, description = "Preset name: `paper`", example = "paper")),
     responses(
         (status = 200, description = "The preset job document", body = crate::http::openapi::JobDocumentSchema),
         (status = 404, description = "No such preset", body = Problem, content_type = "application/problem+json"),

@@ -158,8 +158,8 @@ pub fn app(state: AppState) -> Router {
         let id = req.headers().get(REQUEST_ID).and_then(|v| v.to_str().ok()).unwrap_or("-");
         tracing::info_span!("http", method = %req.method(), path = %req.uri().path(), request_id = %id)
     });
-    api.layer(middleware::from_fn(problem_for_plain_errors))
-        .layer(RequestBodyLimitLayer::new(state.config.max_body_bytes))
+    api.layer(RequestBodyLimitLayer::new(state.config.max_body_bytes))
+        .layer(middleware::from_fn(problem_for_plain_errors))
         .layer(cors)
         .layer(trace)
         .layer(PropagateRequestIdLayer::new(REQUEST_ID))
