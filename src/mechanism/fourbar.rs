@@ -56,7 +56,9 @@ impl FourBarState {
         let pa = e2 * a;
         // B is where the circles (A, b) and (O4, c) meet, on the side the branch names.
         let to_o4 = C64::new(d, 0.0) - pa;
-        let l = to_o4.norm();
+        // √(x² + y²) directly: `norm()` is hypot, whose overflow care costs here and
+        // buys nothing at engine scales.
+        let l = (to_o4.re * to_o4.re + to_o4.im * to_o4.im).sqrt();
         let along = (b * b - c * c + l * l) / (2.0 * l);
         let across = (b * b - along * along).max(0.0).sqrt();
         let side = match link.branch {
@@ -109,6 +111,21 @@ impl FourBarState {
 
     pub fn angular_acceleration(&self, link: Link) -> f64 {
         self.alpha[Self::index(link)]
+    }
+
+    /// Position and acceleration of a body point (the wrench needs no velocity):
+    /// r = O + e^{iθ}(u + iv), a = a_O + (iα − ω²)·(r − O).
+    #[inline]
+    pub fn point_acceleration(&self, link: &Linkage, which: Link, body: [f64; 2]) -> (C64, C64) {
+        let k = Self::index(which);
+        let arm = self.direction[k] * C64::new(body[0], body[1]);
+        let (w, al) = (self.omega[k], self.alpha[k]);
+        let turn = (C64::i() * al - w * w) * arm;
+        match which {
+            Link::Crank => (arm, turn),
+            Link::Coupler => (self.a + arm, self.accel_a + turn),
+            Link::Rocker => (C64::new(link.ground, 0.0) + arm, turn),
+        }
     }
 
     /// Motion of the point with body-frame coordinates `body` = [u, v] (m) on `link`:

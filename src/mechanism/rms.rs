@@ -27,8 +27,11 @@ impl RmsForms {
     pub fn new(d: &Decomposition) -> RmsForms {
         let bases = d.counterweights() + 1;
         let factors = std::array::from_fn(|c| {
-            let a = DMatrix::from_fn(d.samples(), bases, |k, b| d.series(b, c)[k]);
-            a.qr().r()
+            let mut columns = Vec::with_capacity(d.samples() * bases);
+            for b in 0..bases {
+                columns.extend_from_slice(d.series(b, c));
+            }
+            DMatrix::from_vec(d.samples(), bases, columns).qr().r()
         });
         RmsForms {
             samples: d.samples(),

@@ -82,15 +82,9 @@ impl Decomposition {
                 let mut local = LocalWrench::default();
                 for link in Link::ALL {
                     let body = mechanism.body(link);
-                    let p = state.point(linkage, link, body.cog);
+                    let (r, a) = state.point_acceleration(linkage, link, body.cog);
                     let spin = body.inertia * state.angular_acceleration(link);
-                    local.add(
-                        body.mass,
-                        p.position,
-                        frame.planes.of(link),
-                        p.acceleration,
-                        spin,
-                    );
+                    local.add(body.mass, r, frame.planes.of(link), a, spin);
                 }
                 let w = local.to_engine(frame, &arms[m]);
                 for c in 0..6 {
@@ -100,15 +94,9 @@ impl Decomposition {
                     if cw.mechanism != m {
                         continue;
                     }
-                    let p = state.point(linkage, cw.link, cw.position);
+                    let (r, a) = state.point_acceleration(linkage, cw.link, cw.position);
                     let mut unit = LocalWrench::default();
-                    unit.add(
-                        1.0,
-                        p.position,
-                        frame.planes.of(cw.link),
-                        p.acceleration,
-                        0.0,
-                    );
+                    unit.add(1.0, r, frame.planes.of(cw.link), a, 0.0);
                     let g = unit.to_engine(frame, &arms[m]);
                     for c in 0..6 {
                         data[((j + 1) * 6 + c) * samples + k] = g[c];

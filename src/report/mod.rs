@@ -90,28 +90,20 @@ fn series(
     picks: &[usize],
 ) -> BTreeMap<&'static str, Vec<f64>> {
     let d = &eval.decomposition;
-    let mut out: BTreeMap<&'static str, Vec<f64>> = ROWS
-        .iter()
-        .map(|r| (*r, Vec::with_capacity(picks.len())))
-        .collect();
+    let mut rows: [Vec<f64>; 8] = std::array::from_fn(|_| Vec::with_capacity(picks.len()));
     for &k in picks {
         let w = d.wrench(masses, k);
         let t = [w[3] * NMM_PER_NM, w[4] * NMM_PER_NM, w[5] * NMM_PER_NM];
-        let values = [
-            w[0],
-            w[1],
-            w[2],
-            t[0],
-            t[1],
-            t[2],
-            (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt(),
-            (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt(),
-        ];
-        for (name, v) in ROWS.iter().zip(values) {
-            out.get_mut(name).expect("all rows present").push(v);
+        let f_norm = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        let t_norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        for (row, v) in rows
+            .iter_mut()
+            .zip([w[0], w[1], w[2], t[0], t[1], t[2], f_norm, t_norm])
+        {
+            row.push(v);
         }
     }
-    out
+    ROWS.iter().copied().zip(rows).collect()
 }
 
 pub fn traces(eval: &ProfileEvaluation, masses: &[f64], max_points: usize) -> Traces {

@@ -1,0 +1,188 @@
+//! Load generator for `dcr serve` on loopback (the service issue's speed figures).
+//!
+//!   cargo run --release --example load -- URL [RATE_PER_S] [DURATION_S] [CONCURRENCY]
+//!
+//! Phase 1, unloaded: 30 sequential POST → `GET ?wait_s` → result round trips of the
+//! preset VS Nelder–Mead balance job; prints the median and p90 latency.
+//! Phase 2, sustained: submits the same job (analyses off) at RATE per second for
+//! DURATION seconds from CONCURRENCY client tasks while another task polls
+//! `GET /v1/jobs/{id}` of submitted jobs; prints the completion rate and the GET latency
+//! percentiles. Requests are bounded in count and time; it stops by itself.
+
+use serde_json::{Value, json};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tokio::sync::Mutex;
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[i]
+}
+
+async fn submit(client: &reqwest::Client, url: &str, body: &Value) -> Option<String> {
+    let r = client
+        .post(format!("{url}/v1/jobs"))
+        .json(body)
+        .send()
+        .await
+        .ok()?;
+    if r.status() != reqwest::StatusCode::ACCEPTED {
+        return None;
+    }
+    Some(r.json::<Value>().await.ok()?["id"].as_str()?.to_string())
+}
+
+#[tokio::main]
+async fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let url = args
+        .get(1)
+        .cloned()
+        .unwrap_or_else(|| "http://127.0.0.1:8080".into());
+    let rate: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200.0);
+    let duration: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(10.0);
+    let concurrency: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(16);
+    let client = reqwest::Client::builder()
+        .pool_max_idle_per_host(64)
+        .build()
+        .expect("client");
+
+    // Phase 1: unloaded round trips.
+    let max_points: usize = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let job = json!({"preset": "paper", "balance": {"mode": "vs", "solver": "nelder_mead"}, "analysis": false, "max_points": max_points});
+    let mut round_trips = Vec::new();
+    for _ in 0..30 {
+        let t = Instant::now();
+        let id = submit(&client, &url, &job).await.expect("submit");
+        loop {
+            let r: Value = client
+                .get(format!("{url}/v1/jobs/{id}?wait_s=10"))
+                .send()
+                .await
+                .expect("get")
+                .json()
+                .await
+                .expect("json");
+            if r["status"] == "succeeded" {
+                break;
+            }
+            assert!(
+                t.elapsed() < Duration::from_secs(30),
+                "job {id} did not finish"
+            );
+        }
+        let result = client
+            .get(format!("{url}/v1/jobs/{id}/result"))
+            .send()
+            .await
+            .expect("result");
+        assert!(result.status().is_success());
+        let _ = result.bytes().await;
+        round_trips.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    round_trips.sort_by(f64::total_cmp);
+    println!(
+        "unloaded POST → result: median {:.1} ms, p90 {:.1} ms (n = {})",
+        percentile(&round_trips, 0.5),
+        percentile(&round_trips, 0.9),
+        round_trips.len()
+    );
+
+    // Phase 2: sustained rate.
+    let ids = Arc::new(Mutex::new(Vec::<String>::new()));
+    let total = (rate * duration).round() as usize;
+    let started = Instant::now();
+    let interval = Duration::from_secs_f64(concurrency as f64 / rate);
+    let mut submitters = Vec::new();
+    for c in 0..concurrency {
+        let (client, url, ids, job) = (client.clone(), url.clone(), ids.clone(), job.clone());
+        submitters.push(tokio::spawn(async move {
+            let mut next = started + interval.mul_f64(c as f64 / concurrency as f64);
+            let mut rejected = 0usize;
+            for _ in (c..total).step_by(concurrency) {
+                tokio::time::sleep_until(next.into()).await;
+                next += interval;
+                match submit(&client, &url, &job).await {
+                    Some(id) => ids.lock().await.push(id),
+                    None => rejected += 1,
+                }
+            }
+            rejected
+        }));
+    }
+    let poller = {
+        let (client, url, ids) = (client.clone(), url.clone(), ids.clone());
+        tokio::spawn(async move {
+            let mut latencies = Vec::new();
+            let end = started + Duration::from_secs_f64(duration);
+            let mut k = 0usize;
+            while Instant::now() < end {
+                let id = {
+                    let ids = ids.lock().await;
+                    if ids.is_empty() {
+                        None
+                    } else {
+                        k = (k + 7919) % ids.len();
+                        Some(ids[k].clone())
+                    }
+                };
+                if let Some(id) = id {
+                    let t = Instant::now();
+                    if let Ok(r) = client.get(format!("{url}/v1/jobs/{id}")).send().await {
+                        let _ = r.bytes().await;
+                        latencies.push(t.elapsed().as_secs_f64() * 1e3);
+                    }
+                }
+                tokio::time::sleep(Duration::from_millis(5)).await;
+            }
+            latencies
+        })
+    };
+    let mut rejected = 0;
+    for s in submitters {
+        rejected += s.await.expect("submitter");
+    }
+    let submitted_in = started.elapsed().as_secs_f64();
+    let mut latencies = poller.await.expect("poller");
+    let ids = ids.lock().await.clone();
+    // Wait for the backlog to drain (bounded).
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let mut last_done = started.elapsed();
+    for id in &ids {
+        loop {
+            let r: Value = client
+                .get(format!("{url}/v1/jobs/{id}?wait_s=10"))
+                .send()
+                .await
+                .expect("get")
+                .json()
+                .await
+                .expect("json");
+            if r["status"] == "succeeded" || r["status"] == "failed" {
+                last_done = last_done.max(started.elapsed());
+                break;
+            }
+            assert!(Instant::now() < deadline, "backlog did not drain");
+        }
+    }
+    latencies.sort_by(f64::total_cmp);
+    println!(
+        "sustained: {} jobs submitted in {:.1} s ({:.0}/s offered, {} rejected), all finished after {:.1} s: {:.0} jobs/s",
+        ids.len(),
+        submitted_in,
+        ids.len() as f64 / submitted_in,
+        rejected,
+        last_done.as_secs_f64(),
+        ids.len() as f64 / last_done.as_secs_f64()
+    );
+    println!(
+        "GET /v1/jobs/{{id}} under load: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms (n = {})",
+        percentile(&latencies, 0.5),
+        percentile(&latencies, 0.99),
+        latencies.last().copied().unwrap_or(f64::NAN),
+        latencies.len()
+    );
+}
