@@ -78,6 +78,36 @@ impl ServeConfig {
         config
     }
 
+    /// Rejects settings the service cannot run with, naming the flag.
+    pub fn check(&self) -> Result<(), String> {
+        let positive = [
+            ("--lease-s", self.lease_s),
+            ("--job-timeout-s", self.job_timeout_s),
+            ("--max-wait-s", self.max_wait_s),
+        ];
+        for (flag, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{flag} must be a number of seconds > 0, got {v}"));
+            }
+        }
+        if !(self.shutdown_grace_s.is_finite() && self.shutdown_grace_s >= 0.0) {
+            return Err(format!(
+                "--shutdown-grace-s must be >= 0, got {}",
+                self.shutdown_grace_s
+            ));
+        }
+        if self.max_attempts < 1 {
+            return Err(format!(
+                "--max-attempts must be >= 1, got {}",
+                self.max_attempts
+            ));
+        }
+        if self.max_queue_depth < 1 || self.max_body_bytes == 0 {
+            return Err("--max-queue-depth and --max-body-bytes must be >= 1".into());
+        }
+        self.tokens().map(|_| ())
+    }
+
     pub fn limits(&self) -> Limits {
         Limits {
             max_samples: self.max_samples,

@@ -45,6 +45,7 @@ async fn open_store(url: &str) -> anyhow::Result<Arc<dyn JobStore>> {
 
 /// Opens the store, starts the workers and binds the listener (`--bind`, port 0 for any).
 pub async fn start(config: ServeConfig) -> anyhow::Result<Running> {
+    config.check().map_err(anyhow::Error::msg)?;
     let store = open_store(&config.database).await?;
     let tokens = config.tokens().map_err(anyhow::Error::msg)?;
     let node = config

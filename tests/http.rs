@@ -582,6 +582,96 @@ async fn queue_depth_limit_and_job_timeout() {
     s.stop().await;
 }
 
+/// The depth check and the insert are one atomic step, and a replay is answered with its
+/// job even when the queue is full.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn queue_depth_holds_under_concurrent_posts_and_replays_still_answer() {
+    let s = server(|c| {
+        c.workers = Some(1);
+        c.max_queue_depth = 2;
+    })
+    .await;
+    let slow = s.submit(&long_job()).await;
+    s.wait_status(&slow, "running").await;
+    let keyed = s
+        .client
+        .post(s.url("/v1/jobs"))
+        .header("idempotency-key", "k1")
+        .json(&long_job())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(keyed.status(), StatusCode::ACCEPTED);
+    let keyed_id = keyed.json::<Value>().await.unwrap()["id"].clone();
+    let body = long_job();
+    let posts = (0..20).map(|_| s.post(&body));
+    let statuses: Vec<StatusCode> = futures_util::future::join_all(posts)
+        .await
+        .iter()
+        .map(|r| r.status())
+        .collect();
+    let accepted = statuses
+        .iter()
+        .filter(|s| **s == StatusCode::ACCEPTED)
+        .count();
+    assert_eq!(
+        accepted, 1,
+        "queue depth 2 with one queued already: {statuses:?}"
+    );
+    assert!(
+        statuses
+            .iter()
+            .all(|s| *s == StatusCode::ACCEPTED || *s == StatusCode::TOO_MANY_REQUESTS)
+    );
+    let replay = s
+        .client
+        .post(s.url("/v1/jobs"))
+        .header("idempotency-key", "k1")
+        .json(&long_job())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(replay.status(), StatusCode::ACCEPTED);
+    assert_eq!(replay.headers()["idempotent-replayed"], "true");
+    assert_eq!(replay.json::<Value>().await.unwrap()["id"], keyed_id);
+    let list: Value = s
+        .client
+        .get(s.url("/v1/jobs?limit=200"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    for job in list["jobs"].as_array().unwrap() {
+        s.client
+            .post(s.url(&format!("/v1/jobs/{}/cancel", job["id"].as_str().unwrap())))
+            .send()
+            .await
+            .unwrap();
+    }
+    s.stop().await;
+}
+
+#[tokio::test]
+async fn settings_the_service_cannot_run_with_are_refused() {
+    for tweak in [
+        (|c: &mut ServeConfig| c.lease_s = 0.0) as fn(&mut ServeConfig),
+        |c| c.job_timeout_s = -1.0,
+        |c| c.max_attempts = 0,
+        |c| c.auth_tokens = "no-tenant".into(),
+    ] {
+        let mut config = ServeConfig::for_database("sqlite::memory:");
+        config.bind = "127.0.0.1:0".into();
+        tweak(&mut config);
+        let err = start(config).await.err().expect("refused");
+        assert!(
+            err.to_string().contains("--") || err.to_string().contains("TOKEN=TENANT"),
+            "{err}"
+        );
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn shutdown_releases_running_jobs_without_costing_an_attempt() {
     let dir = temp_dir();
@@ -637,7 +727,7 @@ async fn a_stale_worker_cannot_overwrite_the_new_attempt() {
         request_hash: "h".into(),
     };
     assert!(matches!(
-        store.insert(job).await.unwrap(),
+        store.insert(job, i64::MAX).await.unwrap(),
         Inserted::Created(_)
     ));
     let first = store.claim("old", 1).await.unwrap().unwrap();
@@ -700,7 +790,7 @@ async fn a_stale_worker_cannot_overwrite_the_new_attempt() {
             request_hash: "h".into(),
         }
     };
-    store.insert(job).await.unwrap();
+    store.insert(job, i64::MAX).await.unwrap();
     for _ in 0..2 {
         store.claim("w", 1).await.unwrap().unwrap();
         tokio::time::sleep(Duration::from_millis(5)).await;

@@ -102,9 +102,6 @@ pub async fn submit(
     headers: HeaderMap,
     body: Bytes,
 ) -> Result<Response, ApiError> {
-    if state.runtime.is_shutting_down() {
-        return Err(ApiError::Unavailable);
-    }
     if !is_json(&headers) {
         return Err(ApiError::UnsupportedMediaType);
     }
@@ -127,34 +124,56 @@ pub async fn submit(
         },
     };
     let job = crate::document::parse_value(value, &state.limits)?;
-    let queued = state.runtime.store.counts().await?.of(Status::Queued);
-    if queued >= state.config.max_queue_depth {
-        return Err(ApiError::QueueFull(queued));
-    }
-    let kind = match job.kind {
-        crate::model::JobKind::Balance => "balance",
-        crate::model::JobKind::Analyze => "analyze",
+    let request_hash: String = Sha256::digest(&body)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    // A replay answers with the job it created, whatever the queue or the node's state.
+    let replay = match &key {
+        Some(k) => {
+            state
+                .runtime
+                .store
+                .find_by_key(&tenant, k, &request_hash)
+                .await?
+        }
+        None => None,
     };
-    let new = NewJob {
-        id: uuid::Uuid::new_v4().to_string(),
-        tenant,
-        kind: kind.into(),
-        document: text.to_string(),
-        idempotency_key: key,
-        request_hash: Sha256::digest(&body)
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect(),
+    let inserted = match replay {
+        Some(found) => found,
+        None => {
+            if state.runtime.is_shutting_down() {
+                return Err(ApiError::Unavailable);
+            }
+            let kind = match job.kind {
+                crate::model::JobKind::Balance => "balance",
+                crate::model::JobKind::Analyze => "analyze",
+            };
+            let new = NewJob {
+                id: uuid::Uuid::new_v4().to_string(),
+                tenant,
+                kind: kind.into(),
+                document: text.to_string(),
+                idempotency_key: key,
+                request_hash,
+            };
+            state
+                .runtime
+                .store
+                .insert(new, state.config.max_queue_depth)
+                .await?
+        }
     };
-    let (record, replayed) = match state.runtime.store.insert(new).await? {
+    let (record, replayed) = match inserted {
         Inserted::Created(r) => (r, false),
         Inserted::Replayed(r) => (r, true),
         Inserted::KeyConflict => return Err(ApiError::IdempotencyMismatch),
+        Inserted::QueueFull(n) => return Err(ApiError::QueueFull(n)),
     };
     if !replayed {
         state.metrics.job_submitted();
         state.runtime.wake.notify_one();
-        tracing::info!(id = %record.id, kind, "job accepted");
+        tracing::info!(id = %record.id, kind = %record.kind, "job accepted");
     }
     let mut response = (StatusCode::ACCEPTED, Json(&record)).into_response();
     response

@@ -123,6 +123,8 @@ pub enum Inserted {
     Replayed(JobRecord),
     /// The same key with a different body.
     KeyConflict,
+    /// Not stored: the queue already holds this many jobs, its limit.
+    QueueFull(i64),
 }
 
 /// What a heartbeat learned.

@@ -105,11 +105,14 @@ impl SqliteStore {
 
 #[async_trait]
 impl JobStore for SqliteStore {
-    async fn insert(&self, job: NewJob) -> StoreResult<Inserted> {
+    async fn insert(&self, job: NewJob, max_queued: i64) -> StoreResult<Inserted> {
         let now = now_ms();
+        // One statement, so the queue-depth check and the insert are atomic under
+        // SQLite's write lock.
         let done = sqlx::query(
             "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at)
-             VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?)
+             SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7
+             WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?8
              ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING",
         )
         .bind(&job.id)
@@ -119,7 +122,7 @@ impl JobStore for SqliteStore {
         .bind(&job.idempotency_key)
         .bind(&job.request_hash)
         .bind(now)
-        .bind(now)
+        .bind(max_queued)
         .execute(&self.pool)
         .await?;
         if done.rows_affected() == 1 {
@@ -128,21 +131,42 @@ impl JobStore for SqliteStore {
                 .map(Inserted::Created)
                 .ok_or_else(|| StoreError::Corrupt("inserted job not found".into()));
         }
+        if let Some(key) = &job.idempotency_key
+            && let Some(existing) = self
+                .find_by_key(&job.tenant, key, &job.request_hash)
+                .await?
+        {
+            return Ok(existing);
+        }
+        let queued: i64 = sqlx::query("SELECT COUNT(*) AS n FROM jobs WHERE status = 'queued'")
+            .fetch_one(&self.pool)
+            .await?
+            .try_get("n")?;
+        Ok(Inserted::QueueFull(queued))
+    }
+
+    async fn find_by_key(
+        &self,
+        tenant: &str,
+        key: &str,
+        request_hash: &str,
+    ) -> StoreResult<Option<Inserted>> {
         let row = sqlx::query(concat!(
             "SELECT ",
             record_columns!(),
             ", request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
         ))
-        .bind(&job.tenant)
-        .bind(&job.idempotency_key)
-        .fetch_one(&self.pool)
+        .bind(tenant)
+        .bind(key)
+        .fetch_optional(&self.pool)
         .await?;
+        let Some(row) = row else { return Ok(None) };
         let hash: String = row.try_get("request_hash")?;
-        Ok(if hash == job.request_hash {
+        Ok(Some(if hash == request_hash {
             Inserted::Replayed(record(&row)?)
         } else {
             Inserted::KeyConflict
-        })
+        }))
     }
 
     async fn get(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {

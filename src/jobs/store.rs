@@ -33,8 +33,18 @@ impl Counts {
 
 #[async_trait]
 pub trait JobStore: Send + Sync + 'static {
-    /// Stores a new job, committed before this returns (the 202 is sent after).
-    async fn insert(&self, job: NewJob) -> StoreResult<Inserted>;
+    /// Stores a new job, committed before this returns (the 202 is sent after), unless
+    /// `max_queued` jobs are already queued: the check and the insert are one atomic step.
+    /// A repeated idempotency key is recognised whatever the queue holds.
+    async fn insert(&self, job: NewJob, max_queued: i64) -> StoreResult<Inserted>;
+
+    /// The job an idempotency key created, if any, and whether `request_hash` matches it.
+    async fn find_by_key(
+        &self,
+        tenant: &str,
+        key: &str,
+        request_hash: &str,
+    ) -> StoreResult<Option<Inserted>>;
 
     async fn get(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>>;
 
