@@ -51,7 +51,7 @@ async fn main() {
         .expect("client");
 
     // Phase 1: unloaded round trips.
-    let max_points: usize = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let max_points: usize = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(500);
     let job = json!({"preset": "paper", "balance": {"mode": "vs", "solver": "nelder_mead"}, "analysis": false, "max_points": max_points});
     let mut round_trips = Vec::new();
     for _ in 0..30 {

@@ -179,7 +179,11 @@ impl Runtime {
             .is_shutting_down()
             .then(|| Instant::now() + self.config.shutdown_grace);
         let (mut timed_out, mut released, mut lost) = (false, false, false);
-        let mut beat = tokio::time::interval(self.config.heartbeat);
+        // The claim just set the lease: the first heartbeat is due one period later.
+        let mut beat = tokio::time::interval_at(
+            tokio::time::Instant::now() + self.config.heartbeat,
+            self.config.heartbeat,
+        );
         let outcome = loop {
             tokio::select! {
                 done = &mut task => break done,

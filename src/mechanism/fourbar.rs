@@ -35,16 +35,36 @@ pub struct PointMotion {
     pub acceleration: C64,
 }
 
-/// Solves i·(b·x3·e^{iθ3} − c·x4·e^{iθ4}) = rhs for real (x3, x4): the shared linear
-/// system of the velocity and acceleration loop equations. Its determinant
-/// b·c·sin(θ3 − θ4) vanishes only when coupler and rocker are collinear, which a
-/// validated crank-rocker never reaches.
-fn solve_loop(link: &Linkage, e3: C64, e4: C64, rhs: C64) -> (f64, f64) {
-    let (b, c) = (link.coupler, link.rocker_joint);
-    let det = b * c * (e3.im * e4.re - e4.im * e3.re);
-    let x3 = (rhs.re * (-c * e4.re) - c * e4.im * rhs.im) / det;
-    let x4 = ((-b * e3.im) * rhs.im - b * e3.re * rhs.re) / det;
-    (x3, x4)
+/// The linear system i·(b·x3·e^{iθ3} − c·x4·e^{iθ4}) = rhs for real (x3, x4), shared by
+/// the velocity and acceleration loop equations. Its determinant b·c·sin(θ3 − θ4)
+/// vanishes only when coupler and rocker are collinear, which a validated crank-rocker
+/// never reaches; its inverse is computed once per instant.
+struct LoopSystem {
+    b: f64,
+    c: f64,
+    e3: C64,
+    e4: C64,
+    inv_det: f64,
+}
+
+impl LoopSystem {
+    fn new(b: f64, c: f64, e3: C64, e4: C64) -> LoopSystem {
+        LoopSystem {
+            b,
+            c,
+            e3,
+            e4,
+            inv_det: 1.0 / (b * c * (e3.im * e4.re - e4.im * e3.re)),
+        }
+    }
+
+    #[inline]
+    fn solve(&self, rhs: C64) -> (f64, f64) {
+        let (b, c, e3, e4) = (self.b, self.c, self.e3, self.e4);
+        let x3 = (rhs.re * (-c * e4.re) - c * e4.im * rhs.im) * self.inv_det;
+        let x4 = ((-b * e3.im) * rhs.im - b * e3.re * rhs.re) * self.inv_det;
+        (x3, x4)
+    }
 }
 
 impl FourBarState {
@@ -59,22 +79,24 @@ impl FourBarState {
         // √(x² + y²) directly: `norm()` is hypot, whose overflow care costs here and
         // buys nothing at engine scales.
         let l = (to_o4.re * to_o4.re + to_o4.im * to_o4.im).sqrt();
-        let along = (b * b - c * c + l * l) / (2.0 * l);
+        let inv_l = 1.0 / l;
+        let along = 0.5 * (b * b - c * c + l * l) * inv_l;
         let across = (b * b - along * along).max(0.0).sqrt();
         let side = match link.branch {
             Branch::Open => 1.0,
             Branch::Crossed => -1.0,
         };
-        let unit = to_o4 / l;
+        let unit = to_o4 * inv_l;
         let pb = pa + unit * along + unit * C64::i() * (side * across);
-        let e3 = (pb - pa) / b;
-        let e4 = (pb - C64::new(d, 0.0)) / c;
+        let e3 = (pb - pa) * (1.0 / b);
+        let e4 = (pb - C64::new(d, 0.0)) * (1.0 / c);
 
+        let system = LoopSystem::new(b, c, e3, e4);
         let vel_a = C64::i() * e2 * (a * omega2);
-        let (omega3, omega4) = solve_loop(link, e3, e4, -vel_a);
+        let (omega3, omega4) = system.solve(-vel_a);
         let accel_a = (C64::i() * alpha2 - omega2 * omega2) * e2 * a;
         let rhs = -accel_a + e3 * (b * omega3 * omega3) - e4 * (c * omega4 * omega4);
-        let (alpha3, alpha4) = solve_loop(link, e3, e4, rhs);
+        let (alpha3, alpha4) = system.solve(rhs);
 
         FourBarState {
             direction: [e2, e3, e4],

@@ -45,8 +45,10 @@ pub fn default_sample_rate() -> f64 {
     10_000.0
 }
 
+/// Enough for a plot of the traces (the VS ramp's last revolutions still get ~6 points
+/// each) while a balance result stays near 300 KB.
 pub fn default_max_points() -> usize {
-    1000
+    500
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
