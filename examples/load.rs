@@ -52,7 +52,8 @@ async fn main() {
 
     // Phase 1: unloaded round trips.
     let max_points: usize = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(500);
-    let job = json!({"preset": "paper", "balance": {"mode": "vs", "solver": "nelder_mead"}, "analysis": false, "max_points": max_points});
+    let sample_rate: f64 = args.get(6).and_then(|s| s.parse().ok()).unwrap_or(10_000.0);
+    let job = json!({"preset": "paper", "balance": {"mode": "vs", "solver": "nelder_mead"}, "analysis": false, "max_points": max_points, "sample_rate_hz": sample_rate});
     let mut round_trips = Vec::new();
     for _ in 0..30 {
         let t = Instant::now();

@@ -29,28 +29,68 @@ pub struct Decomposition {
 /// mechanism's local frame before mapping to the engine frame once.
 #[derive(Debug, Clone, Copy, Default)]
 struct LocalWrench {
-    force: [f64; 2],
-    moment: Vector3<f64>,
+    fx: f64,
+    fy: f64,
+    moment: [f64; 3],
 }
 
 impl LocalWrench {
     /// Adds a body of mass `mass` at local point `r` in plane `z` with acceleration `acc`,
     /// plus its spin term I·α about the local normal.
+    #[inline]
     fn add(&mut self, mass: f64, r: Complex<f64>, z: f64, acc: Complex<f64>, spin: f64) {
         let (fx, fy) = (-mass * acc.re, -mass * acc.im);
-        self.force[0] += fx;
-        self.force[1] += fy;
+        self.fx += fx;
+        self.fy += fy;
         // (r_x, r_y, z) × (f_x, f_y, 0)
-        self.moment += Vector3::new(-z * fy, z * fx, r.re * fy - r.im * fx - spin);
+        self.moment[0] -= z * fy;
+        self.moment[1] += z * fx;
+        self.moment[2] += r.re * fy - r.im * fx - spin;
+    }
+}
+
+/// A placed mechanism's map to the engine frame, as plain numbers for the hot loop.
+#[derive(Debug, Clone, Copy)]
+struct EngineMap {
+    /// A_m · blockdiag(R·S, 1), row-major.
+    l: [[f64; 3]; 3],
+    handedness: f64,
+    /// Local origin relative to the block's COG (m).
+    arm: [f64; 3],
+}
+
+impl EngineMap {
+    fn new(frame: &Frame, cog: &Vector3<f64>) -> EngineMap {
+        let arm = frame.offset - cog;
+        EngineMap {
+            l: std::array::from_fn(|i| std::array::from_fn(|j| frame.linear[(i, j)])),
+            handedness: frame.handedness,
+            arm: [arm.x, arm.y, arm.z],
+        }
     }
 
     /// Engine-frame wrench about the block's centre of gravity. For orthogonal L,
     /// (L u) × (L v) = det(L)·L (u × v), so the local moment maps by det(L)·L, and the
     /// shift from the local origin to the COG adds (offset − cog) × F.
-    fn to_engine(self, frame: &Frame, arm: &Vector3<f64>) -> [f64; 6] {
-        let f = frame.vector(self.force);
-        let t = frame.linear * self.moment * frame.handedness + arm.cross(&f);
-        [f.x, f.y, f.z, t.x, t.y, t.z]
+    #[inline]
+    fn wrench(&self, w: &LocalWrench) -> [f64; 6] {
+        let l = &self.l;
+        let f = [
+            l[0][0] * w.fx + l[0][1] * w.fy,
+            l[1][0] * w.fx + l[1][1] * w.fy,
+            l[2][0] * w.fx + l[2][1] * w.fy,
+        ];
+        let m = &w.moment;
+        let h = self.handedness;
+        let a = &self.arm;
+        [
+            f[0],
+            f[1],
+            f[2],
+            h * (l[0][0] * m[0] + l[0][1] * m[1] + l[0][2] * m[2]) + a[1] * f[2] - a[2] * f[1],
+            h * (l[1][0] * m[0] + l[1][1] * m[1] + l[1][2] * m[2]) + a[2] * f[0] - a[0] * f[2],
+            h * (l[2][0] * m[0] + l[2][1] * m[1] + l[2][2] * m[2]) + a[0] * f[1] - a[1] * f[0],
+        ]
     }
 }
 
@@ -67,12 +107,23 @@ impl Decomposition {
         let bases = counterweights.len() + 1;
         let mut data = vec![0.0; bases * 6 * samples];
         let frames = mechanism.placements.map(|p| Frame::new(mechanism, &p));
-        let arms = frames.map(|f| f.offset - cog);
+        let maps = frames.map(|f| EngineMap::new(&f, cog));
         let linkage = &mechanism.linkage;
+        let bodies = Link::ALL.map(|link| (link, *mechanism.body(link)));
+        // Per mechanism: (series index, link, body-frame position) of its counterweights.
+        let attached: [Vec<(usize, Link, [f64; 2])>; 2] = std::array::from_fn(|m| {
+            counterweights
+                .iter()
+                .enumerate()
+                .filter(|(_, cw)| cw.mechanism == m)
+                .map(|(j, cw)| (j + 1, cw.link, cw.position))
+                .collect()
+        });
         for k in 0..samples {
             let crank = profile.crank_motion(k as f64 / sample_rate);
             let mut links_total = [0.0; 6];
-            for (m, frame) in frames.iter().enumerate() {
+            for m in 0..2 {
+                let (frame, map) = (&frames[m], &maps[m]);
                 let state = FourBarState::solve(
                     linkage,
                     frame.phase + crank.angle,
@@ -80,31 +131,28 @@ impl Decomposition {
                     crank.acceleration,
                 );
                 let mut local = LocalWrench::default();
-                for link in Link::ALL {
-                    let body = mechanism.body(link);
-                    let (r, a) = state.point_acceleration(linkage, link, body.cog);
-                    let spin = body.inertia * state.angular_acceleration(link);
-                    local.add(body.mass, r, frame.planes.of(link), a, spin);
+                for (link, body) in &bodies {
+                    let (r, a) = state.point_acceleration(linkage, *link, body.cog);
+                    let spin = body.inertia * state.angular_acceleration(*link);
+                    local.add(body.mass, r, frame.planes.of(*link), a, spin);
                 }
-                let w = local.to_engine(frame, &arms[m]);
+                let w = map.wrench(&local);
                 for c in 0..6 {
                     links_total[c] += w[c];
                 }
-                for (j, cw) in counterweights.iter().enumerate() {
-                    if cw.mechanism != m {
-                        continue;
-                    }
-                    let (r, a) = state.point_acceleration(linkage, cw.link, cw.position);
+                for &(basis, link, position) in &attached[m] {
+                    let (r, a) = state.point_acceleration(linkage, link, position);
                     let mut unit = LocalWrench::default();
-                    unit.add(1.0, r, frame.planes.of(cw.link), a, 0.0);
-                    let g = unit.to_engine(frame, &arms[m]);
-                    for c in 0..6 {
-                        data[((j + 1) * 6 + c) * samples + k] = g[c];
+                    unit.add(1.0, r, frame.planes.of(link), a, 0.0);
+                    let g = map.wrench(&unit);
+                    let base = basis * 6 * samples + k;
+                    for (c, v) in g.into_iter().enumerate() {
+                        data[base + c * samples] = v;
                     }
                 }
             }
-            for c in 0..6 {
-                data[c * samples + k] = links_total[c];
+            for (c, v) in links_total.into_iter().enumerate() {
+                data[c * samples + k] = v;
             }
         }
         Decomposition {
