@@ -68,12 +68,26 @@ fn block_terms(
     g.residual_into(k, masses, r);
     let s = (r.iter().map(|x| x * x).sum::<f64>() + eps * eps).sqrt();
     let m = g.block(k);
-    let a = DMatrix::from_fn(g.dim, j, |i, c| m[i * g.bases + c + 1]);
-    let rv = DVector::from_column_slice(r);
-    let atr = a.transpose() * &rv;
+    // Aᵀr and AᵀA straight from the row-major block (A is its columns 1…J).
+    let mut atr = DVector::zeros(j);
+    let mut ata = DMatrix::zeros(j, j);
+    for (i, ri) in r.iter().enumerate() {
+        let row = &m[i * g.bases + 1..(i + 1) * g.bases];
+        for (c, ac) in row.iter().enumerate() {
+            atr[c] += ac * ri;
+            for (d, ad) in row.iter().enumerate().skip(c) {
+                ata[(c, d)] += ac * ad;
+            }
+        }
+    }
+    for c in 0..j {
+        for d in 0..c {
+            ata[(c, d)] = ata[(d, c)];
+        }
+    }
     let grad = &atr / s;
     let hess = if s > 0.0 {
-        (a.transpose() * &a) / s - (&atr * atr.transpose()) / (s * s * s)
+        ata / s - (&atr * atr.transpose()) / (s * s * s)
     } else {
         DMatrix::zeros(j, j)
     };

@@ -58,10 +58,19 @@ impl Group {
 
     /// agg_k |M_k μ̃| without the weight: F̄ or T̄ in the group's units.
     pub fn metric(&self, masses: &[f64]) -> f64 {
-        let mut r = vec![0.0; self.dim];
+        // The solvers call this for every evaluation: no allocation for the usual sizes
+        // (an `rms` block has 3(J+1) ≤ 27 rows).
+        let mut stack = [0.0; 32];
+        let mut heap = Vec::new();
+        let r: &mut [f64] = if self.dim <= stack.len() {
+            &mut stack[..self.dim]
+        } else {
+            heap.resize(self.dim, 0.0);
+            &mut heap
+        };
         let mut acc: f64 = 0.0;
         for k in 0..self.count() {
-            self.residual_into(k, masses, &mut r);
+            self.residual_into(k, masses, r);
             let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
             acc = match self.aggregate {
                 Aggregate::Sum => acc + norm,

@@ -112,16 +112,22 @@ struct Mapping {
 
 impl Mapping {
     fn masses(&self, x: &[f64]) -> Vec<f64> {
-        let mut full = self.template.clone();
+        let mut full = vec![0.0; self.template.len()];
+        self.fill_masses(x, &mut full);
+        full
+    }
+
+    /// Full masses of solver point x into `out`: fixed ones from the template.
+    fn fill_masses(&self, x: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(&self.template);
         for (k, &i) in self.free.iter().enumerate() {
             let (lo, hi) = (self.lower[i], self.upper[i]);
-            full[i] = if self.sine_mapped {
+            out[i] = if self.sine_mapped {
                 lo + (hi - lo) * (1.0 + x[k].sin()) / 2.0
             } else {
                 x[k].clamp(lo, hi)
             };
         }
-        full
     }
 
     /// x0 and a step of 0.5 rad along each axis (about a quarter of the box near its
@@ -232,7 +238,11 @@ struct Reduced<'a> {
 impl Reduced<'_> {
     fn cost_of(&self, x: &[f64]) -> f64 {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
-        let v = self.objective.value(&self.mapping.masses(x));
+        // A stack buffer: this runs for every evaluation, an allocation would dominate.
+        let mut buffer = [0.0; crate::model::MAX_COUNTERWEIGHTS];
+        let masses = &mut buffer[..self.mapping.template.len()];
+        self.mapping.fill_masses(x, masses);
+        let v = self.objective.value(masses);
         if v.is_finite() { v } else { f64::MAX / 4.0 }
     }
 }

@@ -9,5 +9,5 @@ pub mod wire;
 pub use analysis::AnalysisSettings;
 pub use domain::*;
 pub use error::{ValidationError, Violation};
-pub use validate::{BalanceSettings, Job, Limits};
+pub use validate::{BalanceSettings, Job, Limits, MAX_COUNTERWEIGHTS};
 pub use wire::*;

@@ -7,6 +7,9 @@ use super::wire::*;
 use crate::units::{KG_MM2, MM, euler_zyx_deg, rpm_to_rad_s, sin_cos_deg};
 use nalgebra::{Matrix3, Vector3};
 
+/// Counterweights a job may have (solvers keep masses in fixed buffers of this size).
+pub const MAX_COUNTERWEIGHTS: usize = 8;
+
 /// Hard caps that keep one job bounded in memory and time. The server may lower them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
@@ -31,7 +34,7 @@ impl Default for Limits {
             max_iters: 1_000_000,
             max_swarm: 1_000,
             max_points: 100_000,
-            max_counterweights: 8,
+            max_counterweights: MAX_COUNTERWEIGHTS,
             max_frequency_points: 100_000,
         }
     }
@@ -390,14 +393,11 @@ fn check_counterweights(
     m: &MechanismDto,
     limits: &Limits,
 ) -> Vec<Counterweight> {
-    if list.len() > limits.max_counterweights {
+    let cap = limits.max_counterweights.min(MAX_COUNTERWEIGHTS);
+    if list.len() > cap {
         ck.fail(
             "/counterweights",
-            format!(
-                "at most {} counterweights per job, got {}",
-                limits.max_counterweights,
-                list.len()
-            ),
+            format!("at most {} counterweights per job, got {}", cap, list.len()),
         );
     }
     let mut seen = std::collections::HashSet::new();
