@@ -72,8 +72,7 @@ pub fn resolve_value(mut value: Value) -> Result<JobDocument, ValidationError> {
                     ),
                 )
             })?;
-            let mut base: Value =
-                serde_json::from_str(text).expect("embedded presets are valid JSON");
+            let mut base = preset_value(&name, text);
             merge_patch(&mut base, value);
             base
         }
@@ -108,6 +107,16 @@ fn find_nulls(value: &Value, at: &mut String, out: &mut Vec<String>) {
             }
         }
         _ => {}
+    }
+}
+
+/// A preset's parsed document, parsed once per process.
+fn preset_value(name: &str, text: &str) -> Value {
+    static PAPER: std::sync::OnceLock<Value> = std::sync::OnceLock::new();
+    let parse = || serde_json::from_str(text).expect("embedded presets are valid JSON");
+    match name {
+        "paper" => PAPER.get_or_init(parse).clone(),
+        _ => parse(),
     }
 }
 

@@ -109,12 +109,14 @@ impl JobStore for SqliteStore {
         let now = now_ms();
         // One statement, so the queue-depth check and the insert are atomic under
         // SQLite's write lock.
-        let done = sqlx::query(
+        let inserted = sqlx::query(concat!(
             "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at)
              SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7
              WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?8
-             ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING",
-        )
+             ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
+             RETURNING ",
+            record_columns!()
+        ))
         .bind(&job.id)
         .bind(&job.tenant)
         .bind(&job.kind)
@@ -123,13 +125,10 @@ impl JobStore for SqliteStore {
         .bind(&job.request_hash)
         .bind(now)
         .bind(max_queued)
-        .execute(&self.pool)
+        .fetch_optional(&self.pool)
         .await?;
-        if done.rows_affected() == 1 {
-            let created = self.fetch(&job.tenant, &job.id).await?;
-            return created
-                .map(Inserted::Created)
-                .ok_or_else(|| StoreError::Corrupt("inserted job not found".into()));
+        if let Some(row) = inserted {
+            return Ok(Inserted::Created(record(&row)?));
         }
         if let Some(key) = &job.idempotency_key
             && let Some(existing) = self
@@ -175,14 +174,15 @@ impl JobStore for SqliteStore {
 
     async fn result(&self, tenant: &str, id: &str) -> StoreResult<Option<String>> {
         let row = sqlx::query(
-            "SELECT result FROM jobs WHERE id = ? AND tenant = ? AND status = 'succeeded'",
+            "SELECT r.result FROM job_results r JOIN jobs j ON j.id = r.id
+             WHERE r.id = ? AND j.tenant = ? AND j.status = 'succeeded'",
         )
         .bind(id)
         .bind(tenant)
         .fetch_optional(&self.pool)
         .await?;
         Ok(match row {
-            Some(r) => r.try_get("result")?,
+            Some(r) => Some(r.try_get("result")?),
             None => None,
         })
     }
@@ -284,19 +284,30 @@ impl JobStore for SqliteStore {
         progress: &JobProgress,
     ) -> StoreResult<bool> {
         let now = now_ms();
+        // The state change and the result commit together or not at all.
+        let mut tx = self.pool.begin().await?;
         let done = sqlx::query(
-            "UPDATE jobs SET status = 'succeeded', result = ?1, progress = ?2, finished_at = ?3, updated_at = ?3,
+            "UPDATE jobs SET status = 'succeeded', progress = ?1, finished_at = ?2, updated_at = ?2,
                     lease_owner = NULL, lease_expires_at = NULL
-             WHERE id = ?4 AND attempt = ?5 AND status = 'running'",
+             WHERE id = ?3 AND attempt = ?4 AND status = 'running'",
         )
-        .bind(result)
         .bind(to_json(progress))
         .bind(now)
         .bind(id)
         .bind(attempt)
-        .execute(&self.pool)
+        .execute(&mut *tx)
         .await?;
-        Ok(done.rows_affected() == 1)
+        if done.rows_affected() != 1 {
+            tx.rollback().await?;
+            return Ok(false);
+        }
+        sqlx::query("INSERT OR REPLACE INTO job_results (id, result) VALUES (?, ?)")
+            .bind(id)
+            .bind(result)
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
+        Ok(true)
     }
 
     async fn fail(&self, id: &str, attempt: i64, error: &JobError) -> StoreResult<bool> {
