@@ -71,8 +71,13 @@ impl FourBarState {
     /// Kinematics at crank angle θ2 (rad, counter-clockwise from O2→O4), crank speed ω2
     /// and acceleration α2.
     pub fn solve(link: &Linkage, theta2: f64, omega2: f64, alpha2: f64) -> FourBarState {
+        Self::solve_direction(link, C64::from_polar(1.0, theta2), omega2, alpha2)
+    }
+
+    /// [`Self::solve`] with the crank direction e^{iθ2} given (a unit complex number), so
+    /// that callers placing several mechanisms on one crank angle share its sin/cos.
+    pub fn solve_direction(link: &Linkage, e2: C64, omega2: f64, alpha2: f64) -> FourBarState {
         let (a, b, c, d) = (link.crank, link.coupler, link.rocker_joint, link.ground);
-        let e2 = C64::from_polar(1.0, theta2);
         let pa = e2 * a;
         // B is where the circles (A, b) and (O4, c) meet, on the side the branch names.
         let to_o4 = C64::new(d, 0.0) - pa;

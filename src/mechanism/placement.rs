@@ -53,7 +53,7 @@ impl Frame {
 
 /// Rotations in the domain are radians converted from degrees; a quarter turn then has
 /// sin/cos off by 1e-16. Snap those so twin and mirrored layouts cancel exactly.
-fn snap_quarter(s: f64, c: f64) -> (f64, f64) {
+pub(crate) fn snap_quarter(s: f64, c: f64) -> (f64, f64) {
     let snap = |x: f64| {
         if x.abs() < 1e-15 {
             0.0

@@ -119,14 +119,21 @@ impl Decomposition {
                 .map(|(j, cw)| (j + 1, cw.link, cw.position))
                 .collect()
         });
+        // e^{i(θ + phase)} = e^{iθ}·e^{i·phase}: one sin/cos per sample for both mechanisms,
+        // and a 180° phase is an exact sign flip.
+        let phases = frames.map(|f| {
+            let (s, c) = super::placement::snap_quarter(f.phase.sin(), f.phase.cos());
+            Complex::new(c, s)
+        });
         for k in 0..samples {
             let crank = profile.crank_motion(k as f64 / sample_rate);
+            let turn = Complex::from_polar(1.0, crank.angle);
             let mut links_total = [0.0; 6];
             for m in 0..2 {
                 let (frame, map) = (&frames[m], &maps[m]);
-                let state = FourBarState::solve(
+                let state = FourBarState::solve_direction(
                     linkage,
-                    frame.phase + crank.angle,
+                    turn * phases[m],
                     crank.speed,
                     crank.acceleration,
                 );
