@@ -35,6 +35,27 @@ async fn submit(client: &reqwest::Client, url: &str, body: &Value) -> Option<Str
     Some(r.json::<Value>().await.ok()?["id"].as_str()?.to_string())
 }
 
+/// Long-polls job `id` until it is finished (bounded by `deadline`); its final record.
+async fn wait_finished(client: &reqwest::Client, url: &str, id: &str, deadline: Instant) -> Value {
+    loop {
+        let r: Value = client
+            .get(format!("{url}/v1/jobs/{id}?wait_s=10"))
+            .send()
+            .await
+            .expect("get")
+            .json()
+            .await
+            .expect("json");
+        if ["succeeded", "failed", "cancelled"]
+            .iter()
+            .any(|s| r["status"] == *s)
+        {
+            return r;
+        }
+        assert!(Instant::now() < deadline, "job {id} did not finish");
+    }
+}
+
 #[tokio::main]
 async fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -58,23 +79,8 @@ async fn main() {
     for _ in 0..30 {
         let t = Instant::now();
         let id = submit(&client, &url, &job).await.expect("submit");
-        loop {
-            let r: Value = client
-                .get(format!("{url}/v1/jobs/{id}?wait_s=10"))
-                .send()
-                .await
-                .expect("get")
-                .json()
-                .await
-                .expect("json");
-            if r["status"] == "succeeded" {
-                break;
-            }
-            assert!(
-                t.elapsed() < Duration::from_secs(30),
-                "job {id} did not finish"
-            );
-        }
+        let done = wait_finished(&client, &url, &id, t + Duration::from_secs(30)).await;
+        assert_eq!(done["status"], "succeeded", "job {id}");
         let result = client
             .get(format!("{url}/v1/jobs/{id}/result"))
             .send()
@@ -153,21 +159,8 @@ async fn main() {
     let deadline = Instant::now() + Duration::from_secs(120);
     let mut last_done = started.elapsed();
     for id in &ids {
-        loop {
-            let r: Value = client
-                .get(format!("{url}/v1/jobs/{id}?wait_s=10"))
-                .send()
-                .await
-                .expect("get")
-                .json()
-                .await
-                .expect("json");
-            if r["status"] == "succeeded" || r["status"] == "failed" {
-                last_done = last_done.max(started.elapsed());
-                break;
-            }
-            assert!(Instant::now() < deadline, "backlog did not drain");
-        }
+        wait_finished(&client, &url, id, deadline).await;
+        last_done = last_done.max(started.elapsed());
     }
     latencies.sort_by(f64::total_cmp);
     println!(

@@ -89,6 +89,30 @@ impl SqliteStore {
         Ok(SqliteStore { pool })
     }
 
+    /// running → `status` (failed or cancelled), fenced on the attempt.
+    async fn finish(
+        &self,
+        id: &str,
+        attempt: i64,
+        status: Status,
+        error: Option<&JobError>,
+    ) -> StoreResult<bool> {
+        let now = now_ms();
+        let done = sqlx::query(
+            "UPDATE jobs SET status = ?1, error = COALESCE(?2, error), finished_at = ?3, updated_at = ?3,
+                    lease_owner = NULL, lease_expires_at = NULL
+             WHERE id = ?4 AND attempt = ?5 AND status = 'running'",
+        )
+        .bind(status.as_str())
+        .bind(error.map(to_json))
+        .bind(now)
+        .bind(id)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
     async fn fetch(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
         let row = sqlx::query(concat!(
             "SELECT ",
@@ -311,34 +335,11 @@ impl JobStore for SqliteStore {
     }
 
     async fn fail(&self, id: &str, attempt: i64, error: &JobError) -> StoreResult<bool> {
-        let now = now_ms();
-        let done = sqlx::query(
-            "UPDATE jobs SET status = 'failed', error = ?1, finished_at = ?2, updated_at = ?2,
-                    lease_owner = NULL, lease_expires_at = NULL
-             WHERE id = ?3 AND attempt = ?4 AND status = 'running'",
-        )
-        .bind(to_json(error))
-        .bind(now)
-        .bind(id)
-        .bind(attempt)
-        .execute(&self.pool)
-        .await?;
-        Ok(done.rows_affected() == 1)
+        self.finish(id, attempt, Status::Failed, Some(error)).await
     }
 
     async fn mark_cancelled(&self, id: &str, attempt: i64) -> StoreResult<bool> {
-        let now = now_ms();
-        let done = sqlx::query(
-            "UPDATE jobs SET status = 'cancelled', finished_at = ?1, updated_at = ?1,
-                    lease_owner = NULL, lease_expires_at = NULL
-             WHERE id = ?2 AND attempt = ?3 AND status = 'running'",
-        )
-        .bind(now)
-        .bind(id)
-        .bind(attempt)
-        .execute(&self.pool)
-        .await?;
-        Ok(done.rows_affected() == 1)
+        self.finish(id, attempt, Status::Cancelled, None).await
     }
 
     async fn release(&self, id: &str, attempt: i64) -> StoreResult<bool> {

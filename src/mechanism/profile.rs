@@ -43,23 +43,6 @@ impl SpeedProfile {
             }
         }
     }
-
-    /// Highest crank speed reached (rad/s).
-    pub fn max_speed(&self) -> f64 {
-        match *self {
-            SpeedProfile::Constant { omega, .. } => omega,
-            SpeedProfile::Ramp {
-                omega_from,
-                omega_to,
-                ..
-            } => omega_from.max(omega_to),
-        }
-    }
-}
-
-/// Sample instants t_k = k / fs, k = 0 … N−1.
-pub fn sample_times(profile: &SpeedProfile, sample_rate: f64) -> impl Iterator<Item = f64> {
-    (0..profile.sample_count(sample_rate)).map(move |k| k as f64 / sample_rate)
 }
 
 #[cfg(test)]

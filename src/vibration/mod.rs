@@ -34,7 +34,7 @@ pub use frf::{
 };
 pub use matrices::{MountMatrices, System, point_transform};
 pub use modal::{Modal, Mode, modal};
-pub use response::{Discretised, default_response_profile, simulate};
+pub use response::{Discretised, simulate};
 pub use summary::{
     CaseSummary, ChannelStats, MountForceStats, Reduction, ResponseSummary, SpectralPeak, Spectrum,
     SummaryOptions, Traces, reduction, reduction_pct, response_cases, response_summary,

@@ -8,8 +8,6 @@
 use nalgebra::{Cholesky, Matrix6, SMatrix, SVector, Vector6};
 
 use super::{System, VibrationError};
-use crate::model::SpeedProfile;
-use crate::units::rpm_to_rad_s;
 
 pub type State = SVector<f64, 12>;
 
@@ -119,15 +117,4 @@ pub fn simulate(
         out.push(z.into());
     }
     Ok(out)
-}
-
-/// The default response profile (SPEC §4, paper §3.3 and eq. 31): 0 → 5000 rpm in 1 s, then
-/// hold until 2 s.
-pub fn default_response_profile() -> SpeedProfile {
-    SpeedProfile::Ramp {
-        omega_from: 0.0,
-        omega_to: rpm_to_rad_s(5000.0),
-        ramp: 1.0,
-        hold: 1.0,
-    }
 }
