@@ -37,7 +37,7 @@ pub enum Command {
         name: String,
     },
     /// Serve the HTTP API with its durable job queue and workers.
-    Serve(crate::config::ServeConfig),
+    Serve(Box<crate::config::ServeConfig>),
     /// Print the OpenAPI document (the committed copy is `openapi/openapi.json`).
     Openapi,
 }

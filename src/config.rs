@@ -10,7 +10,9 @@ pub struct ServeConfig {
     /// Address to listen on.
     #[arg(long, env = "DCR_BIND", default_value = "127.0.0.1:8080")]
     pub bind: String,
-    /// Job database: `sqlite://PATH` (default, created if missing) or `sqlite::memory:`.
+    /// Job database: `sqlite://PATH` (default, created if missing), `sqlite::memory:`, or
+    /// `postgres://USER@HOST:PORT/DB` to share one queue between several nodes (a schema
+    /// other than `public` with `?options=-c%20search_path%3DNAME`).
     #[arg(
         long,
         env = "DCR_DATABASE_URL",
@@ -59,6 +61,10 @@ pub struct ServeConfig {
     /// Origins allowed by CORS, comma-separated (e.g. the portal's).
     #[arg(long, env = "DCR_CORS_ORIGINS", default_value = "")]
     pub cors_origins: String,
+    /// Days a finished job and its result are kept before they are deleted; 0 keeps
+    /// them forever. Queued and running jobs are never deleted.
+    #[arg(long, env = "DCR_RETENTION_DAYS", default_value_t = 7.0)]
+    pub retention_days: f64,
     /// Node name in logs and worker ids (default: a random one).
     #[arg(long, env = "DCR_NODE")]
     pub node: Option<String>,
@@ -96,6 +102,12 @@ impl ServeConfig {
                 self.shutdown_grace_s
             ));
         }
+        if !(self.retention_days.is_finite() && self.retention_days >= 0.0) {
+            return Err(format!(
+                "--retention-days must be >= 0 (0 keeps finished jobs forever), got {}",
+                self.retention_days
+            ));
+        }
         if self.max_attempts < 1 {
             return Err(format!(
                 "--max-attempts must be >= 1, got {}",
@@ -106,6 +118,11 @@ impl ServeConfig {
             return Err("--max-queue-depth and --max-body-bytes must be >= 1".into());
         }
         self.tokens().map(|_| ())
+    }
+
+    /// How long finished jobs are kept; None: forever.
+    pub fn retention(&self) -> Option<Duration> {
+        (self.retention_days > 0.0).then(|| Duration::from_secs_f64(self.retention_days * 86_400.0))
     }
 
     pub fn limits(&self) -> Limits {

@@ -7,7 +7,7 @@ fn main() {
     if let Command::Serve(config) = cli.command {
         dcr::telemetry::init(cli.log_json, "info");
         let runtime = tokio::runtime::Runtime::new().expect("the async runtime starts");
-        if let Err(e) = runtime.block_on(dcr::server::serve(config)) {
+        if let Err(e) = runtime.block_on(dcr::server::serve(*config)) {
             tracing::error!(error = format!("{e:#}"), "dcr serve failed");
             eprintln!("error: {e:#}");
             std::process::exit(1);

@@ -5,6 +5,7 @@
 use crate::config::ServeConfig;
 use crate::http::{AppState, app, metrics::Metrics};
 use crate::jobs::JobStore;
+use crate::jobs::postgres::PgStore;
 use crate::jobs::sqlite::SqliteStore;
 use crate::jobs::worker::{Runtime, WorkerConfig};
 use anyhow::Context;
@@ -38,8 +39,31 @@ async fn open_store(url: &str) -> anyhow::Result<Arc<dyn JobStore>> {
                 .await
                 .with_context(|| format!("opening {url}"))?,
         ))
+    } else if url.starts_with("postgres://") || url.starts_with("postgresql://") {
+        Ok(Arc::new(
+            PgStore::connect(url)
+                .await
+                .with_context(|| format!("opening {}", redact(url)))?,
+        ))
     } else {
-        anyhow::bail!("unsupported database URL '{url}': use sqlite://PATH")
+        anyhow::bail!(
+            "unsupported database URL '{}': use sqlite://PATH or postgres://USER@HOST/DB",
+            redact(url)
+        )
+    }
+}
+
+/// The URL without its password, for messages and logs.
+fn redact(url: &str) -> String {
+    match (url.find("://"), url.rfind('@')) {
+        (Some(scheme), Some(at)) if at > scheme => {
+            let credentials = &url[scheme + 3..at];
+            match credentials.split_once(':') {
+                Some((user, _)) => format!("{}{user}:***{}", &url[..scheme + 3], &url[at..]),
+                None => url.to_string(),
+            }
+        }
+        _ => url.to_string(),
     }
 }
 
@@ -62,6 +86,7 @@ pub async fn start(config: ServeConfig) -> anyhow::Result<Running> {
         shutdown_grace: ServeConfig::secs(config.shutdown_grace_s),
         limits: config.limits(),
         node: node.clone(),
+        retention: config.retention(),
     };
     let runtime = Runtime::new(store, worker_config);
     // Jobs left running by a crashed predecessor go back to the queue once their lease

@@ -2,7 +2,6 @@
 //! client would.
 
 use dcr::config::ServeConfig;
-use dcr::jobs::JobStore;
 use dcr::server::{Running, start};
 use reqwest::{Client, StatusCode};
 use serde_json::{Value, json};
@@ -707,101 +706,6 @@ async fn shutdown_releases_running_jobs_without_costing_an_attempt() {
         .unwrap();
     assert_eq!(s.finished(&id).await["status"], json!("cancelled"));
     s.stop().await;
-}
-
-/// A worker whose lease expired and whose job was reclaimed changes nothing.
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_stale_worker_cannot_overwrite_the_new_attempt() {
-    use dcr::jobs::sqlite::SqliteStore;
-    use dcr::jobs::{Heartbeat, Inserted, JobError, JobProgress, NewJob, Status};
-    let dir = temp_dir();
-    let store = SqliteStore::connect(&format!("sqlite://{}/s.sqlite", dir.display()))
-        .await
-        .unwrap();
-    let job = NewJob {
-        id: "j1".into(),
-        tenant: "t".into(),
-        kind: "balance".into(),
-        document: "{}".into(),
-        idempotency_key: None,
-        request_hash: "h".into(),
-    };
-    assert!(matches!(
-        store.insert(job, i64::MAX).await.unwrap(),
-        Inserted::Created(_)
-    ));
-    let first = store.claim("old", 1).await.unwrap().unwrap();
-    assert_eq!(first.attempt, 1);
-    tokio::time::sleep(Duration::from_millis(10)).await;
-    assert_eq!(store.rescue_expired(3).await.unwrap(), 1);
-    let second = store.claim("new", 60_000).await.unwrap().unwrap();
-    assert_eq!(second.attempt, 2);
-    let p = JobProgress::default();
-    assert_eq!(
-        store.heartbeat("j1", 1, 60_000).await.unwrap(),
-        Heartbeat::Lost
-    );
-    assert!(
-        !store
-            .complete("j1", 1, "{\"stale\": true}", &p)
-            .await
-            .unwrap()
-    );
-    assert!(
-        !store
-            .fail(
-                "j1",
-                1,
-                &JobError {
-                    code: "x".into(),
-                    message: "stale".into()
-                }
-            )
-            .await
-            .unwrap()
-    );
-    assert!(!store.progress("j1", 1, &p).await.unwrap());
-    assert!(!store.release("j1", 1).await.unwrap());
-    assert_eq!(
-        store.get("t", "j1").await.unwrap().unwrap().status,
-        Status::Running
-    );
-    assert!(
-        store
-            .complete("j1", 2, "{\"fresh\": true}", &p)
-            .await
-            .unwrap()
-    );
-    let r = store.get("t", "j1").await.unwrap().unwrap();
-    assert_eq!((r.status, r.attempt), (Status::Succeeded, 2));
-    assert_eq!(
-        store.result("t", "j1").await.unwrap().unwrap(),
-        "{\"fresh\": true}"
-    );
-    // A job whose workers keep dying fails after the attempt cap instead of looping.
-    let job = NewJob {
-        id: "j2".into(),
-        ..NewJob {
-            id: String::new(),
-            tenant: "t".into(),
-            kind: "balance".into(),
-            document: "{}".into(),
-            idempotency_key: None,
-            request_hash: "h".into(),
-        }
-    };
-    store.insert(job, i64::MAX).await.unwrap();
-    for _ in 0..2 {
-        store.claim("w", 1).await.unwrap().unwrap();
-        tokio::time::sleep(Duration::from_millis(5)).await;
-        store.rescue_expired(2).await.unwrap();
-    }
-    let r = store.get("t", "j2").await.unwrap().unwrap();
-    assert_eq!(
-        (r.status, r.error.unwrap().code.as_str()),
-        (Status::Failed, "lease_expired")
-    );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -3,71 +3,18 @@
 //! under SQLite's one-writer lock.
 
 use super::model::*;
-use super::store::{Counts, JobStore, StoreError, StoreResult};
+use super::row::{ClaimRow, JobRow, lease_expired_error, now_ms, page, record_columns, to_json};
+use super::store::{Counts, JobStore, Page, StoreResult};
 use async_trait::async_trait;
 use sqlx::Row;
 use sqlx::sqlite::{
-    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteRow,
-    SqliteSynchronous,
+    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
 };
 use std::str::FromStr;
 use std::time::Duration;
 
 pub struct SqliteStore {
     pool: SqlitePool,
-}
-
-pub(crate) fn now_ms() -> i64 {
-    chrono::Utc::now().timestamp_millis()
-}
-
-pub(crate) fn rfc3339(ms: i64) -> String {
-    chrono::DateTime::from_timestamp_millis(ms)
-        .unwrap_or_default()
-        .to_rfc3339_opts(chrono::SecondsFormat::Millis, true)
-}
-
-/// The columns of a [`JobRecord`], as a literal so queries stay static strings.
-macro_rules! record_columns {
-    () => {
-        "id, tenant, kind, status, attempt, cancel_requested, progress, error, created_at, started_at, \
-         finished_at, updated_at"
-    };
-}
-
-fn record(row: &SqliteRow) -> StoreResult<JobRecord> {
-    let status: String = row.try_get("status")?;
-    let progress: Option<String> = row.try_get("progress")?;
-    let error: Option<String> = row.try_get("error")?;
-    let corrupt = |what: &str, e: serde_json::Error| StoreError::Corrupt(format!("{what}: {e}"));
-    Ok(JobRecord {
-        id: row.try_get("id")?,
-        tenant: row.try_get("tenant")?,
-        kind: row.try_get("kind")?,
-        status: Status::parse(&status)
-            .ok_or_else(|| StoreError::Corrupt(format!("status '{status}'")))?,
-        attempt: row.try_get("attempt")?,
-        cancel_requested: row.try_get::<i64, _>("cancel_requested")? != 0,
-        progress: match progress {
-            Some(p) => serde_json::from_str(&p).map_err(|e| corrupt("progress", e))?,
-            None => JobProgress {
-                phase: "queued".into(),
-                ..JobProgress::default()
-            },
-        },
-        error: match error {
-            Some(e) => Some(serde_json::from_str(&e).map_err(|e| corrupt("error", e))?),
-            None => None,
-        },
-        created_at: rfc3339(row.try_get("created_at")?),
-        started_at: row.try_get::<Option<i64>, _>("started_at")?.map(rfc3339),
-        finished_at: row.try_get::<Option<i64>, _>("finished_at")?.map(rfc3339),
-        updated_at: rfc3339(row.try_get("updated_at")?),
-    })
-}
-
-fn to_json<T: serde::Serialize>(value: &T) -> String {
-    serde_json::to_string(value).expect("job metadata serialises")
 }
 
 impl SqliteStore {
@@ -114,7 +61,7 @@ impl SqliteStore {
     }
 
     async fn fetch(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
-        let row = sqlx::query(concat!(
+        sqlx::query_as::<_, JobRow>(concat!(
             "SELECT ",
             record_columns!(),
             " FROM jobs WHERE id = ? AND tenant = ?"
@@ -122,8 +69,9 @@ impl SqliteStore {
         .bind(id)
         .bind(tenant)
         .fetch_optional(&self.pool)
-        .await?;
-        row.as_ref().map(record).transpose()
+        .await?
+        .map(JobRow::into_record)
+        .transpose()
     }
 }
 
@@ -133,7 +81,7 @@ impl JobStore for SqliteStore {
         let now = now_ms();
         // One statement, so the queue-depth check and the insert are atomic under
         // SQLite's write lock.
-        let inserted = sqlx::query(concat!(
+        let inserted = sqlx::query_as::<_, JobRow>(concat!(
             "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at)
              SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7
              WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?8
@@ -152,7 +100,7 @@ impl JobStore for SqliteStore {
         .fetch_optional(&self.pool)
         .await?;
         if let Some(row) = inserted {
-            return Ok(Inserted::Created(record(&row)?));
+            return Ok(Inserted::Created(row.into_record()?));
         }
         if let Some(key) = &job.idempotency_key
             && let Some(existing) = self
@@ -174,22 +122,20 @@ impl JobStore for SqliteStore {
         key: &str,
         request_hash: &str,
     ) -> StoreResult<Option<Inserted>> {
-        let row = sqlx::query(concat!(
-            "SELECT ",
-            record_columns!(),
-            ", request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
-        ))
+        let row: Option<(String, String)> = sqlx::query_as(
+            "SELECT id, request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?",
+        )
         .bind(tenant)
         .bind(key)
         .fetch_optional(&self.pool)
         .await?;
-        let Some(row) = row else { return Ok(None) };
-        let hash: String = row.try_get("request_hash")?;
-        Ok(Some(if hash == request_hash {
-            Inserted::Replayed(record(&row)?)
-        } else {
-            Inserted::KeyConflict
-        }))
+        let Some((id, hash)) = row else {
+            return Ok(None);
+        };
+        if hash != request_hash {
+            return Ok(Some(Inserted::KeyConflict));
+        }
+        Ok(self.fetch(tenant, &id).await?.map(Inserted::Replayed))
     }
 
     async fn get(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
@@ -211,9 +157,9 @@ impl JobStore for SqliteStore {
         })
     }
 
-    async fn list(&self, q: &ListQuery) -> StoreResult<(Vec<JobRecord>, Option<(i64, String)>)> {
+    async fn list(&self, q: &ListQuery) -> StoreResult<Page> {
         let (before_ms, before_id) = q.cursor.clone().unwrap_or((i64::MAX, String::new()));
-        let rows = sqlx::query(concat!(
+        let rows = sqlx::query_as::<_, JobRow>(concat!(
             "SELECT ",
             record_columns!(),
             " FROM jobs
@@ -229,25 +175,12 @@ impl JobStore for SqliteStore {
         .bind(q.limit as i64 + 1)
         .fetch_all(&self.pool)
         .await?;
-        let mut out = Vec::with_capacity(rows.len());
-        let mut created = Vec::with_capacity(rows.len());
-        for r in &rows {
-            created.push(r.try_get::<i64, _>("created_at")?);
-            out.push(record(r)?);
-        }
-        let next = if out.len() > q.limit {
-            out.truncate(q.limit);
-            let last = &out[q.limit - 1];
-            Some((created[q.limit - 1], last.id.clone()))
-        } else {
-            None
-        };
-        Ok((out, next))
+        page(rows, q.limit)
     }
 
     async fn claim(&self, worker: &str, lease_ms: i64) -> StoreResult<Option<Claim>> {
         let now = now_ms();
-        let row = sqlx::query(
+        let row = sqlx::query_as::<_, ClaimRow>(
             "UPDATE jobs SET status = 'running', attempt = attempt + 1, lease_owner = ?1,
                     lease_expires_at = ?2, started_at = COALESCE(started_at, ?3), updated_at = ?3
              WHERE id = (SELECT id FROM jobs WHERE status = 'queued' ORDER BY created_at, id LIMIT 1)
@@ -259,14 +192,7 @@ impl JobStore for SqliteStore {
         .bind(now)
         .fetch_optional(&self.pool)
         .await?;
-        row.map(|r| {
-            Ok(Claim {
-                id: r.try_get("id")?,
-                attempt: r.try_get("attempt")?,
-                document: r.try_get("document")?,
-            })
-        })
-        .transpose()
+        Ok(row.map(Claim::from))
     }
 
     async fn heartbeat(&self, id: &str, attempt: i64, lease_ms: i64) -> StoreResult<Heartbeat> {
@@ -381,12 +307,7 @@ impl JobStore for SqliteStore {
                     lease_owner = NULL, lease_expires_at = NULL
              WHERE status = 'running' AND lease_expires_at < ?2 AND attempt >= ?3",
         )
-        .bind(to_json(&JobError {
-            code: "lease_expired".into(),
-            message: format!(
-                "the job's worker stopped responding on each of {max_attempts} attempts"
-            ),
-        }))
+        .bind(lease_expired_error(max_attempts))
         .bind(now)
         .bind(max_attempts)
         .execute(&self.pool)
@@ -415,5 +336,29 @@ impl JobStore for SqliteStore {
             }
         }
         Ok(Counts { by_status })
+    }
+
+    async fn prune(&self, finished_before_ms: i64, batch: i64) -> StoreResult<u64> {
+        let mut tx = self.pool.begin().await?;
+        let ids: Vec<(String,)> = sqlx::query_as(
+            "SELECT id FROM jobs WHERE finished_at < ?1
+               AND status IN ('succeeded', 'failed', 'cancelled') LIMIT ?2",
+        )
+        .bind(finished_before_ms)
+        .bind(batch)
+        .fetch_all(&mut *tx)
+        .await?;
+        for (id,) in &ids {
+            sqlx::query("DELETE FROM job_results WHERE id = ?")
+                .bind(id)
+                .execute(&mut *tx)
+                .await?;
+            sqlx::query("DELETE FROM jobs WHERE id = ?")
+                .bind(id)
+                .execute(&mut *tx)
+                .await?;
+        }
+        tx.commit().await?;
+        Ok(ids.len() as u64)
     }
 }

@@ -3,6 +3,7 @@
 
 use super::model::*;
 use async_trait::async_trait;
+use tokio::sync::broadcast;
 
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
@@ -15,6 +16,9 @@ pub enum StoreError {
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;
+
+/// A page of `GET /v1/jobs`: the records, and the cursor (created-at ms, id) of the next.
+pub type Page = (Vec<JobRecord>, Option<(i64, String)>);
 
 /// Counts for readiness, metrics and back-pressure.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -52,8 +56,7 @@ pub trait JobStore: Send + Sync + 'static {
     async fn result(&self, tenant: &str, id: &str) -> StoreResult<Option<String>>;
 
     /// Newest first; the second value is the cursor of the next page.
-    async fn list(&self, query: &ListQuery)
-    -> StoreResult<(Vec<JobRecord>, Option<(i64, String)>)>;
+    async fn list(&self, query: &ListQuery) -> StoreResult<Page>;
 
     /// Claims the oldest queued job: running, attempt + 1, leased to `worker` for `lease_ms`.
     async fn claim(&self, worker: &str, lease_ms: i64) -> StoreResult<Option<Claim>>;
@@ -90,4 +93,48 @@ pub trait JobStore: Send + Sync + 'static {
     async fn rescue_expired(&self, max_attempts: i64) -> StoreResult<u64>;
 
     async fn counts(&self) -> StoreResult<Counts>;
+
+    /// Deletes up to `batch` finished jobs (succeeded, failed, cancelled) that finished
+    /// before `finished_before_ms`, with their results. Queued and running jobs are never
+    /// pruned. Returns how many were deleted.
+    async fn prune(&self, finished_before_ms: i64, batch: i64) -> StoreResult<u64>;
+
+    /// Changes made by other nodes on the same database, for a backend that can announce
+    /// them (PostgreSQL's LISTEN/NOTIFY). Without it, nodes rely on polling alone.
+    fn signals(&self) -> Option<broadcast::Receiver<Signal>> {
+        None
+    }
+}
+
+/// A change announced through the database to every node.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Signal {
+    /// A job became claimable: wake an idle worker.
+    Queued,
+    /// A cancel was requested for a running job: the node running it stops it.
+    CancelRequested(String),
+    /// A job's status or progress changed: wake its long-polls and event streams.
+    Changed(String, Status),
+}
+
+impl Signal {
+    /// The NOTIFY payload: `q`, `c:ID` or `s:STATUS:ID`.
+    pub fn encode(&self) -> String {
+        match self {
+            Signal::Queued => "q".into(),
+            Signal::CancelRequested(id) => format!("c:{id}"),
+            Signal::Changed(id, status) => format!("s:{}:{id}", status.as_str()),
+        }
+    }
+
+    pub fn decode(payload: &str) -> Option<Signal> {
+        if payload == "q" {
+            return Some(Signal::Queued);
+        }
+        if let Some(id) = payload.strip_prefix("c:") {
+            return Some(Signal::CancelRequested(id.to_string()));
+        }
+        let (status, id) = payload.strip_prefix("s:")?.split_once(':')?;
+        Some(Signal::Changed(id.to_string(), Status::parse(status)?))
+    }
 }

@@ -2,7 +2,7 @@
 //! progress, and record its outcome fenced on the claimed attempt.
 
 use super::model::*;
-use super::store::JobStore;
+use super::store::{JobStore, Signal};
 use crate::balancing::{Control, Progress};
 use crate::model::Limits;
 use std::collections::HashMap;
@@ -34,6 +34,8 @@ pub struct WorkerConfig {
     pub shutdown_grace: Duration,
     pub limits: Limits,
     pub node: String,
+    /// Finished jobs older than this are pruned with their results; None keeps them.
+    pub retention: Option<Duration>,
 }
 
 /// What the workers share with the HTTP side.
@@ -94,7 +96,51 @@ impl Runtime {
             .collect();
         let rt = self.clone();
         handles.push(tokio::spawn(async move { rt.sweep_loop().await }));
+        if let Some(signals) = self.store.signals() {
+            let rt = self.clone();
+            handles.push(tokio::spawn(async move { rt.signal_loop(signals).await }));
+        }
         handles
+    }
+
+    /// Acts on changes other nodes announce through the database: wakes an idle worker
+    /// for a new job, stops a job running here whose cancel was requested elsewhere, and
+    /// wakes the long-polls and event streams of a changed job.
+    async fn signal_loop(self: Arc<Self>, mut signals: broadcast::Receiver<Signal>) {
+        use broadcast::error::RecvError;
+        let mut shutdown = self.shutdown.subscribe();
+        loop {
+            let signal = tokio::select! {
+                s = signals.recv() => s,
+                _ = shutdown.changed() => return,
+            };
+            match signal {
+                Ok(Signal::Queued) => self.wake.notify_one(),
+                Ok(Signal::CancelRequested(id)) => {
+                    self.cancel_local(&id);
+                    self.publish(&id, Status::Running, JobProgress::default());
+                }
+                Ok(Signal::Changed(id, status)) => {
+                    self.publish(&id, status, JobProgress::default())
+                }
+                // Missed some: polling catches up; make sure an idle worker looks.
+                Err(RecvError::Lagged(_)) => self.wake.notify_waiters(),
+                Err(RecvError::Closed) => return,
+            }
+        }
+    }
+
+    /// Deletes finished jobs past the retention age, a batch per sweep.
+    async fn prune(&self) {
+        let Some(retention) = self.config.retention else {
+            return;
+        };
+        let cutoff = chrono::Utc::now().timestamp_millis() - retention.as_millis() as i64;
+        match self.store.prune(cutoff, 1000).await {
+            Ok(0) => {}
+            Ok(n) => tracing::info!(pruned = n, "finished jobs past retention deleted"),
+            Err(e) => tracing::error!(error = %e, "pruning failed"),
+        }
     }
 
     async fn sweep_loop(self: Arc<Self>) {
@@ -108,6 +154,7 @@ impl Runtime {
                 }
                 Err(e) => tracing::error!(error = %e, "lease sweep failed"),
             }
+            self.prune().await;
             tokio::select! {
                 _ = tokio::time::sleep(self.config.lease / 2) => {}
                 _ = shutdown.changed() => return,

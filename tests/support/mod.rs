@@ -276,3 +276,77 @@ pub async fn list_all(http: &Http, query: &str) -> Vec<Value> {
     }
     panic!("GET /v1/jobs pagination did not end after 1000 pages");
 }
+
+/// A fresh schema on the test PostgreSQL server (`DCR_TEST_DATABASE_URL`), and the URL
+/// that selects it: tests running at once never see each other's jobs. `drop_schema`
+/// removes it; schemas left by a test that panicked are removed by a later run after an
+/// hour.
+pub struct PgSchema {
+    base: String,
+    pub name: String,
+    pub url: String,
+}
+
+pub fn pg_base_url() -> String {
+    std::env::var("DCR_TEST_DATABASE_URL").expect(
+        "these tests were compiled with DCR_TEST_DATABASE_URL set; set it when running them too",
+    )
+}
+
+impl PgSchema {
+    pub async fn new() -> PgSchema {
+        use sqlx::Connection;
+        let base = pg_base_url();
+        let secs = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs());
+        let name = format!(
+            "dcr_t_{secs}_{}",
+            &uuid::Uuid::new_v4().simple().to_string()[..8]
+        );
+        let mut conn = sqlx::PgConnection::connect(&base)
+            .await
+            .expect("connecting to DCR_TEST_DATABASE_URL");
+        let stale: Vec<(String,)> = sqlx::query_as(
+            "SELECT nspname::TEXT FROM pg_namespace WHERE nspname LIKE 'dcr\\_t\\_%'",
+        )
+        .fetch_all(&mut conn)
+        .await
+        .expect("listing test schemas");
+        for (schema,) in stale {
+            let created: u64 = schema
+                .split('_')
+                .nth(2)
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(0);
+            if created + 3600 < secs {
+                let _ = sqlx::query(sqlx::AssertSqlSafe(format!(
+                    "DROP SCHEMA IF EXISTS \"{schema}\" CASCADE"
+                )))
+                .execute(&mut conn)
+                .await;
+            }
+        }
+        sqlx::query(sqlx::AssertSqlSafe(format!("CREATE SCHEMA \"{name}\"")))
+            .execute(&mut conn)
+            .await
+            .expect("creating the test schema");
+        let sep = if base.contains('?') { '&' } else { '?' };
+        let url = format!("{base}{sep}options=-c%20search_path%3D{name}");
+        PgSchema { base, name, url }
+    }
+
+    pub async fn drop_schema(&self) {
+        use sqlx::Connection;
+        let mut conn = sqlx::PgConnection::connect(&self.base)
+            .await
+            .expect("connecting to DCR_TEST_DATABASE_URL");
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "DROP SCHEMA IF EXISTS \"{}\" CASCADE",
+            self.name
+        )))
+        .execute(&mut conn)
+        .await
+        .expect("dropping the test schema");
+    }
+}
