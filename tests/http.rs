@@ -786,3 +786,41 @@ async fn operations_endpoints_and_the_committed_openapi() {
     );
     s.stop().await;
 }
+
+/// Finished jobs are deleted after the retention age, by the periodic sweep; a bad
+/// retention setting is refused at start, naming the flag.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn finished_jobs_are_pruned_after_the_retention_age() {
+    let s = server(|c| {
+        c.lease_s = 0.5;
+        // About 0.4 s.
+        c.retention_days = 5e-6;
+    })
+    .await;
+    let id = s
+        .submit(&json!({"preset": "paper", "analysis": false}))
+        .await;
+    assert_eq!(s.finished(&id).await["status"], json!("succeeded"));
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let r = s
+            .client
+            .get(s.url(&format!("/v1/jobs/{id}")))
+            .send()
+            .await
+            .unwrap();
+        if r.status() == StatusCode::NOT_FOUND {
+            break;
+        }
+        assert!(Instant::now() < deadline, "job {id} not pruned");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    s.stop().await;
+    let mut config = ServeConfig::for_database("sqlite::memory:");
+    config.retention_days = -1.0;
+    let e = config.check().unwrap_err();
+    assert!(e.contains("--retention-days"), "{e}");
+    // The default keeps a week.
+    let week = ServeConfig::for_database("sqlite::memory:").retention();
+    assert_eq!(week, Some(Duration::from_secs(7 * 86_400)));
+}

@@ -6,14 +6,12 @@ mod support;
 use serde_json::Value;
 use sqlx::Row;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::str::FromStr;
 use std::time::{Duration, Instant};
-use support::{Http, TempDir, assert_same_result, dcr_run, list_all, truncate};
+use support::{Http, Server, TempDir, assert_same_result, dcr_run, list_all, truncate};
 
 const BIN: &str = env!("CARGO_BIN_EXE_dcr");
+const FLAGS: [&str; 4] = ["--workers", "2", "--lease-s", "2"];
 
 /// ~10 ms: balancing only.
 const FAST: &str = r#"{"preset": "paper", "analysis": false}"#;
@@ -22,98 +20,6 @@ const FULL: &str = r#"{"preset": "paper"}"#;
 /// ~250 ms: a long particle swarm.
 const SLOW: &str = r#"{"preset": "paper", "balance": {"solver": "particle_swarm", "max_iters": 8000, "tolerance": 0}, "analysis": false}"#;
 const DOCUMENTS: [&str; 3] = [SLOW, FAST, FULL];
-
-/// A `dcr serve` child process, SIGKILLed when dropped.
-struct Server {
-    child: Child,
-    addr: SocketAddr,
-    log: PathBuf,
-}
-
-fn free_port() -> u16 {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("binding a free port");
-    l.local_addr().expect("local addr").port()
-}
-
-impl Server {
-    fn start(dir: &Path, database: &str, tag: &str) -> Server {
-        let addr: SocketAddr = format!("127.0.0.1:{}", free_port()).parse().unwrap();
-        let log = dir.join(format!("{tag}.log"));
-        let out = std::fs::File::create(&log).expect("creating the log file");
-        let mut cmd = Command::new(BIN);
-        // Only the flags below configure the server.
-        for (k, _) in std::env::vars() {
-            if k.starts_with("DCR_") {
-                cmd.env_remove(k);
-            }
-        }
-        cmd.args([
-            "serve",
-            "--bind",
-            &addr.to_string(),
-            "--database",
-            database,
-            "--workers",
-            "2",
-            "--lease-s",
-            "2",
-        ])
-        .stdin(Stdio::null())
-        .stdout(out.try_clone().expect("log handle"))
-        .stderr(out);
-        let child = cmd.spawn().expect("starting dcr serve");
-        Server { child, addr, log }
-    }
-
-    fn log_tail(&self) -> String {
-        let text = std::fs::read_to_string(&self.log).unwrap_or_default();
-        let start = text.len().saturating_sub(3000);
-        let mut s = start;
-        while !text.is_char_boundary(s) {
-            s += 1;
-        }
-        text[s..].to_string()
-    }
-
-    /// Waits until `GET /healthz` answers 200 (bounded).
-    async fn wait_healthy(&mut self, within: Duration) {
-        let http = Http {
-            addr: self.addr,
-            timeout: Duration::from_secs(2),
-        };
-        let deadline = Instant::now() + within;
-        loop {
-            if let Some(status) = self.child.try_wait().expect("polling the child") {
-                panic!("dcr serve exited with {status}:\n{}", self.log_tail());
-            }
-            if let Ok(r) = http.get("/healthz").await
-                && r.status == 200
-            {
-                assert_eq!(r.json()["status"], "ok");
-                return;
-            }
-            assert!(
-                Instant::now() < deadline,
-                "dcr serve did not answer /healthz within {within:?}:\n{}",
-                self.log_tail()
-            );
-            tokio::time::sleep(Duration::from_millis(25)).await;
-        }
-    }
-
-    /// SIGKILL (std's `Child::kill` on unix) and reap.
-    fn kill9(&mut self) {
-        self.child.kill().expect("SIGKILL");
-        self.child.wait().expect("reaping the child");
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 fn millis_since(rfc3339: &str, now: chrono::DateTime<chrono::Utc>) -> i64 {
     let t = chrono::DateTime::parse_from_rfc3339(rfc3339).expect("RFC 3339 timestamp");
@@ -157,7 +63,7 @@ async fn kill_9_loses_no_accepted_job() {
             .collect::<Vec<String>>()
     });
 
-    let mut first = Server::start(dir.path(), &database, "first");
+    let mut first = Server::start(dir.path(), &database, "first", &FLAGS);
     first.wait_healthy(Duration::from_secs(30)).await;
     let http = Http::new(first.addr);
 
@@ -276,7 +182,7 @@ async fn kill_9_loses_no_accepted_job() {
     }
 
     // Restart on the same database and wait for every job.
-    let mut second = Server::start(dir.path(), &database, "second");
+    let mut second = Server::start(dir.path(), &database, "second", &FLAGS);
     second.wait_healthy(Duration::from_secs(30)).await;
     let http = Http::new(second.addr);
     let deadline = Instant::now() + Duration::from_secs(120);

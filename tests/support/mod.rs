@@ -6,8 +6,9 @@
 use serde_json::Value;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// An HTTP response, read to the end.
 #[derive(Debug, Clone)]
@@ -348,5 +349,90 @@ impl PgSchema {
         .execute(&mut conn)
         .await
         .expect("dropping the test schema");
+    }
+}
+
+/// A `dcr serve` child process, SIGKILLed when dropped.
+pub struct Server {
+    pub child: Child,
+    pub addr: SocketAddr,
+    pub log: PathBuf,
+}
+
+pub fn free_port() -> u16 {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("binding a free port");
+    l.local_addr().expect("local addr").port()
+}
+
+impl Server {
+    /// Starts `dcr serve` on a free port with `database` and `flags`, logging to
+    /// `dir/TAG.log`; no `DCR_*` variable of the test's environment reaches it.
+    pub fn start(dir: &Path, database: &str, tag: &str, flags: &[&str]) -> Server {
+        let addr: SocketAddr = format!("127.0.0.1:{}", free_port()).parse().unwrap();
+        let log = dir.join(format!("{tag}.log"));
+        let out = std::fs::File::create(&log).expect("creating the log file");
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_dcr"));
+        // Only the flags below configure the server.
+        for (k, _) in std::env::vars() {
+            if k.starts_with("DCR_") {
+                cmd.env_remove(k);
+            }
+        }
+        cmd.args(["serve", "--bind", &addr.to_string(), "--database", database])
+            .args(flags)
+            .stdin(Stdio::null())
+            .stdout(out.try_clone().expect("log handle"))
+            .stderr(out);
+        let child = cmd.spawn().expect("starting dcr serve");
+        Server { child, addr, log }
+    }
+
+    pub fn log_tail(&self) -> String {
+        let text = std::fs::read_to_string(&self.log).unwrap_or_default();
+        let start = text.len().saturating_sub(3000);
+        let mut s = start;
+        while !text.is_char_boundary(s) {
+            s += 1;
+        }
+        text[s..].to_string()
+    }
+
+    /// Waits until `GET /healthz` answers 200 (bounded).
+    pub async fn wait_healthy(&mut self, within: Duration) {
+        let http = Http {
+            addr: self.addr,
+            timeout: Duration::from_secs(2),
+        };
+        let deadline = Instant::now() + within;
+        loop {
+            if let Some(status) = self.child.try_wait().expect("polling the child") {
+                panic!("dcr serve exited with {status}:\n{}", self.log_tail());
+            }
+            if let Ok(r) = http.get("/healthz").await
+                && r.status == 200
+            {
+                assert_eq!(r.json()["status"], "ok");
+                return;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "dcr serve did not answer /healthz within {within:?}:\n{}",
+                self.log_tail()
+            );
+            tokio::time::sleep(Duration::from_millis(25)).await;
+        }
+    }
+
+    /// SIGKILL (std's `Child::kill` on unix) and reap.
+    pub fn kill9(&mut self) {
+        self.child.kill().expect("SIGKILL");
+        self.child.wait().expect("reaping the child");
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
     }
 }
