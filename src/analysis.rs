@@ -148,7 +148,15 @@ pub fn analyse(
         out.verification = Some(VerificationSection::new(result));
     }
     if settings.modal {
-        out.modal = Some(ModalSection { modes: modal.modes });
+        out.modal = Some(ModalSection {
+            modes: modal.modes,
+            mount_positions_mm: job
+                .block
+                .mounts
+                .iter()
+                .map(|m| (m.position / MM).into())
+                .collect(),
+        });
     }
     Ok(out)
 }

@@ -26,6 +26,9 @@ impl<T: Clone> Xyz<T> {
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ModalSection {
     pub modes: Vec<Mode>,
+    /// Every mount's position relative to the centre of gravity (mm): the outline the
+    /// mode-shape plot displaces.
+    pub mount_positions_mm: Vec<[f64; 3]>,
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
