@@ -14,6 +14,7 @@ pub mod http;
 pub mod jobs;
 pub mod mechanism;
 pub mod model;
+pub mod plots;
 pub mod presets;
 pub mod report;
 pub mod run;
