@@ -86,6 +86,7 @@ fn is_json(headers: &HeaderMap) -> bool {
                 ("GetResult" = (operation_id = "get_result", parameters(("id" = "$response.body#/id")))),
                 ("Events" = (operation_id = "events", parameters(("id" = "$response.body#/id")))),
                 ("Cancel" = (operation_id = "cancel", parameters(("id" = "$response.body#/id")))),
+                ("Plots" = (operation_id = "list_plots", parameters(("id" = "$response.body#/id")))),
             )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
@@ -274,22 +275,30 @@ pub async fn get_result(
     Tenant(tenant): Tenant,
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
-    let record = load(&state, &tenant, &id).await?;
+    let body = stored_result(&state, &tenant, &id).await?;
+    let mut response = body.into_response();
+    response.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/json"),
+    );
+    Ok(response)
+}
+
+/// The stored result document of a succeeded job; 404 for an unknown job, 409 for any
+/// other state.
+pub(super) async fn stored_result(
+    state: &AppState,
+    tenant: &str,
+    id: &str,
+) -> Result<String, ApiError> {
+    let record = load(state, tenant, id).await?;
     match record.status {
-        Status::Succeeded => {
-            let body = state
-                .runtime
-                .store
-                .result(&tenant, &id)
-                .await?
-                .ok_or_else(|| ApiError::Internal(format!("succeeded job {id} has no result")))?;
-            let mut response = body.into_response();
-            response.headers_mut().insert(
-                header::CONTENT_TYPE,
-                HeaderValue::from_static("application/json"),
-            );
-            Ok(response)
-        }
+        Status::Succeeded => state
+            .runtime
+            .store
+            .result(tenant, id)
+            .await?
+            .ok_or_else(|| ApiError::Internal(format!("succeeded job {id} has no result"))),
         Status::Failed => Err(ApiError::Conflict(format!(
             "job {id} failed: {}",
             record.error.map(|e| e.message).unwrap_or_default()

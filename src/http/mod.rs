@@ -5,6 +5,7 @@ pub mod jobs;
 pub mod meta;
 pub mod metrics;
 pub mod openapi;
+pub mod plots;
 
 use crate::config::ServeConfig;
 use crate::jobs::worker::Runtime;
@@ -129,6 +130,8 @@ pub fn app(state: AppState) -> Router {
         .route("/v1/jobs/{id}/result", get(jobs::get_result))
         .route("/v1/jobs/{id}/events", get(jobs::events))
         .route("/v1/jobs/{id}/cancel", post(jobs::cancel))
+        .route("/v1/jobs/{id}/plots", get(plots::list))
+        .route("/v1/jobs/{id}/plots/{file}", get(plots::svg))
         .route("/v1/presets/{name}", get(meta::preset))
         .route("/healthz", get(meta::healthz))
         .route("/readyz", get(meta::readyz))

@@ -3,7 +3,9 @@
 
 use super::error::{FieldError, Problem};
 use super::jobs::JobList;
+use super::plots::{PlotEntry, PlotList};
 use crate::jobs::{JobError, JobProgress, JobRecord, Status};
+use crate::plots::{PlotName, Profile};
 use utoipa::openapi::schema::{Object, Schema, Type};
 use utoipa::openapi::{RefOr, security};
 use utoipa::{Modify, OpenApi, PartialSchema, ToSchema};
@@ -49,10 +51,10 @@ impl Modify for BearerAuth {
     info(title = "dcr", description = "Balancing and vibration analysis of double crank-rocker engines, as durable queued jobs."),
     paths(
         super::jobs::submit, super::jobs::list, super::jobs::get_job, super::jobs::get_result,
-        super::jobs::events, super::jobs::cancel,
+        super::jobs::events, super::jobs::cancel, super::plots::list, super::plots::svg,
         super::meta::preset, super::meta::healthz, super::meta::readyz, super::meta::metrics, super::meta::openapi,
     ),
-    components(schemas(JobRecord, JobProgress, JobError, Status, JobList, Problem, FieldError)),
+    components(schemas(JobRecord, JobProgress, JobError, Status, JobList, Problem, FieldError, PlotList, PlotEntry, PlotName, Profile)),
     modifiers(&BearerAuth),
     security((), ("bearer" = [])),
 )]
