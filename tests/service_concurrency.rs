@@ -3,30 +3,14 @@
 
 mod support;
 
-use dcr::config::ServeConfig;
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeSet, HashMap};
 use std::time::{Duration, Instant};
-use support::{Http, TempDir, list_all, strip_elapsed, truncate};
+use support::{Http, TempDir, list_all, shutdown, start, strip_elapsed, truncate};
 
 /// A quick balancing job (2000 Hz sampling, analyses off).
 const QUICK: &str = r#"{"preset": "paper", "analysis": false, "sample_rate_hz": 2000}"#;
-
-async fn start(dir: &TempDir) -> dcr::server::Running {
-    let mut config = ServeConfig::for_database(&dir.database_url());
-    config.bind = "127.0.0.1:0".into();
-    config.workers = Some(2);
-    dcr::server::start(config)
-        .await
-        .expect("the in-process server starts")
-}
-
-async fn shutdown(running: dcr::server::Running) {
-    tokio::time::timeout(Duration::from_secs(60), running.shutdown())
-        .await
-        .expect("the server shuts down within 60 s");
-}
 
 /// What a client learned about one of its jobs.
 struct Finished {

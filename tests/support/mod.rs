@@ -3,6 +3,7 @@
 //! directories, result comparison.
 #![allow(dead_code)]
 
+use dcr::config::ServeConfig;
 use serde_json::Value;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
@@ -129,6 +130,22 @@ impl Http {
             body,
         })
     }
+}
+
+/// The service in-process on port 0 with two workers, its database in `dir`.
+pub async fn start(dir: &TempDir) -> dcr::server::Running {
+    let mut config = ServeConfig::for_database(&dir.database_url());
+    config.bind = "127.0.0.1:0".into();
+    config.workers = Some(2);
+    dcr::server::start(config)
+        .await
+        .expect("the in-process server starts")
+}
+
+pub async fn shutdown(running: dcr::server::Running) {
+    tokio::time::timeout(Duration::from_secs(60), running.shutdown())
+        .await
+        .expect("the server shuts down within 60 s");
 }
 
 /// A fresh directory under the system temp dir, removed on drop.
