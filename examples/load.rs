@@ -1,13 +1,16 @@
 //! Load generator for `dcr serve` on loopback (the service issue's speed figures).
 //!
-//!   cargo run --release --example load -- URL [RATE_PER_S] [DURATION_S] [CONCURRENCY]
+//!   cargo run --release --example load -- URL[,URL…] [RATE_PER_S] [DURATION_S] [CONCURRENCY]
+//!       [MAX_POINTS] [SAMPLE_RATE_HZ]
 //!
+//! Several comma-separated URLs (nodes sharing one database) are used round-robin.
 //! Phase 1, unloaded: 30 sequential POST → `GET ?wait_s` → result round trips of the
 //! preset VS Nelder–Mead balance job; prints the median and p90 latency.
 //! Phase 2, sustained: submits the same job (analyses off) at RATE per second for
 //! DURATION seconds from CONCURRENCY client tasks while another task polls
 //! `GET /v1/jobs/{id}` of submitted jobs; prints the completion rate and the GET latency
-//! percentiles. Requests are bounded in count and time; it stops by itself.
+//! percentiles, and the claim latency (created → started) of the submitted jobs. Requests
+//! are bounded in count and time; it stops by itself.
 
 use serde_json::{Value, json};
 use std::sync::Arc;
@@ -59,10 +62,13 @@ async fn wait_finished(client: &reqwest::Client, url: &str, id: &str, deadline: 
 #[tokio::main]
 async fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let url = args
+    let urls: Vec<String> = args
         .get(1)
-        .cloned()
-        .unwrap_or_else(|| "http://127.0.0.1:8080".into());
+        .map_or("http://127.0.0.1:8080", String::as_str)
+        .split(',')
+        .map(|u| u.trim_end_matches('/').to_string())
+        .collect();
+    let url = urls[0].clone();
     let rate: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(200.0);
     let duration: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(10.0);
     let concurrency: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(16);
@@ -99,13 +105,14 @@ async fn main() {
     );
 
     // Phase 2: sustained rate.
-    let ids = Arc::new(Mutex::new(Vec::<String>::new()));
+    let ids = Arc::new(Mutex::new(Vec::<(String, String)>::new()));
     let total = (rate * duration).round() as usize;
     let started = Instant::now();
     let interval = Duration::from_secs_f64(concurrency as f64 / rate);
     let mut submitters = Vec::new();
     for c in 0..concurrency {
-        let (client, url, ids, job) = (client.clone(), url.clone(), ids.clone(), job.clone());
+        let url = urls[c % urls.len()].clone();
+        let (client, ids, job) = (client.clone(), ids.clone(), job.clone());
         submitters.push(tokio::spawn(async move {
             let mut next = started + interval.mul_f64(c as f64 / concurrency as f64);
             let mut rejected = 0usize;
@@ -113,7 +120,7 @@ async fn main() {
                 tokio::time::sleep_until(next.into()).await;
                 next += interval;
                 match submit(&client, &url, &job).await {
-                    Some(id) => ids.lock().await.push(id),
+                    Some(id) => ids.lock().await.push((url.clone(), id)),
                     None => rejected += 1,
                 }
             }
@@ -121,7 +128,7 @@ async fn main() {
         }));
     }
     let poller = {
-        let (client, url, ids) = (client.clone(), url.clone(), ids.clone());
+        let (client, ids) = (client.clone(), ids.clone());
         tokio::spawn(async move {
             let mut latencies = Vec::new();
             let end = started + Duration::from_secs_f64(duration);
@@ -136,7 +143,7 @@ async fn main() {
                         Some(ids[k].clone())
                     }
                 };
-                if let Some(id) = id {
+                if let Some((url, id)) = id {
                     let t = Instant::now();
                     if let Ok(r) = client.get(format!("{url}/v1/jobs/{id}")).send().await {
                         let _ = r.bytes().await;
@@ -158,10 +165,18 @@ async fn main() {
     // Wait for the backlog to drain (bounded).
     let deadline = Instant::now() + Duration::from_secs(120);
     let mut last_done = started.elapsed();
-    for id in &ids {
-        wait_finished(&client, &url, id, deadline).await;
+    let mut claims = Vec::with_capacity(ids.len());
+    for (url, id) in &ids {
+        let done = wait_finished(&client, url, id, deadline).await;
         last_done = last_done.max(started.elapsed());
+        if let (Some(created), Some(started)) = (
+            done["created_at"].as_str().and_then(ms),
+            done["started_at"].as_str().and_then(ms),
+        ) {
+            claims.push((started - created) as f64);
+        }
     }
+    claims.sort_by(f64::total_cmp);
     latencies.sort_by(f64::total_cmp);
     println!(
         "sustained: {} jobs submitted in {:.1} s ({:.0}/s offered, {} rejected), all finished after {:.1} s: {:.0} jobs/s",
@@ -179,4 +194,15 @@ async fn main() {
         latencies.last().copied().unwrap_or(f64::NAN),
         latencies.len()
     );
+    println!(
+        "claim latency (created → started): p50 {:.0} ms, p90 {:.0} ms, p99 {:.0} ms over {} node(s)",
+        percentile(&claims, 0.5),
+        percentile(&claims, 0.9),
+        percentile(&claims, 0.99),
+        urls.len()
+    );
+}
+
+fn ms(rfc3339: &str) -> Option<i64> {
+    Some(chrono::DateTime::parse_from_rfc3339(rfc3339).ok()?.timestamp_millis())
 }
