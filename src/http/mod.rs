@@ -5,6 +5,7 @@ pub mod jobs;
 pub mod meta;
 pub mod metrics;
 pub mod openapi;
+pub mod portal;
 
 use crate::config::ServeConfig;
 use crate::jobs::worker::Runtime;
@@ -134,6 +135,7 @@ pub fn app(state: AppState) -> Router {
         .route("/readyz", get(meta::readyz))
         .route("/metrics", get(meta::metrics))
         .route("/openapi.json", get(meta::openapi))
+        .merge(portal::router())
         .fallback(|| async { ApiError::NotFound("no such resource".into()) })
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
