@@ -181,6 +181,33 @@ describe('portal page', () => {
     assert.ok(await page.isHidden('#run-cancel'));
   });
 
+  it('with a token, sends it on every call and long-polls instead of SSE', { timeout: 90_000 }, async () => {
+    // This server has authentication off, so any token is accepted and ignored.
+    const calls = [];
+    const record = (request) => {
+      if (new URL(request.url()).pathname.startsWith('/v1/')) calls.push({ url: request.url(), auth: request.headers().authorization });
+    };
+    page.on('request', record);
+    await page.fill('#token', 'e2e-token');
+    await page.click('#token-form button[type="submit"]');
+    assert.equal(await page.evaluate(() => localStorage.getItem('dcr.token')), 'e2e-token');
+    await page.click('#reset');
+    await page.uncheck('[data-pointer="/analysis/response"]');
+    assert.equal((await jsonDocument()).analysis.response, false);
+    await submitAndWaitFinished('succeeded');
+    await page.waitForSelector('#results:not([hidden]) table[data-table="modes"]');
+    assert.equal(await page.locator('table[data-table="response"]').count(), 0, 'the switched-off analysis has no table');
+    await page.waitForFunction(() => ['done', 'unavailable', 'error'].includes(document.querySelector('#plots').dataset.state));
+    const blobs = await page.$$eval('#plots img', (imgs) => imgs.map((img) => img.src));
+    for (const src of blobs) assert.match(src, /^blob:/, 'plots fetched with the token');
+    page.off('request', record);
+    assert.ok(calls.some((c) => /wait_s=10/.test(c.url)), 'long-polled the job');
+    assert.ok(!calls.some((c) => c.url.endsWith('/events')), 'no EventSource with a token');
+    for (const c of calls) assert.equal(c.auth, 'Bearer e2e-token', c.url);
+    await page.fill('#token', '');
+    await page.click('#token-form button[type="submit"]');
+  });
+
   it('raised no script errors', () => {
     assert.deepEqual(pageErrors, []);
   });
