@@ -58,6 +58,9 @@ describe('portal page', () => {
     });
     page = context.pages()[0] || (await context.newPage());
     page.on('pageerror', (e) => pageErrors.push(e.message));
+    page.on('console', (m) => {
+      if (/Content[- ]Security[- ]Policy/i.test(m.text())) pageErrors.push(m.text());
+    });
     page.setDefaultTimeout(30_000);
   });
 
@@ -208,7 +211,7 @@ describe('portal page', () => {
     await page.click('#token-form button[type="submit"]');
   });
 
-  it('raised no script errors', () => {
+  it('raised no script errors or policy violations', () => {
     assert.deepEqual(pageErrors, []);
   });
 });
