@@ -153,7 +153,7 @@ describe('portal page', () => {
     await note.first().waitFor();
     assert.match(await note.first().textContent(), /min_kg <= max_kg/);
     assert.equal(await max.getAttribute('aria-invalid'), 'true');
-    await page.screenshot({ path: join(SHOTS, 'portal-errors.png') });
+    await page.locator('fieldset:has(#cw-rows)').screenshot({ path: join(SHOTS, 'portal-errors.png') });
 
     const doc = await jsonDocument();
     doc.counterweights[0].max_kg = 10;
