@@ -18,9 +18,11 @@ async fn serve(dir: &TempDir) -> (dcr::server::Running, Http) {
     (running, http)
 }
 
-const ASSETS: [(&str, &str); 4] = [
+const ASSETS: [(&str, &str); 6] = [
     ("/", "text/html"),
     ("/portal/app.js", "text/javascript"),
+    ("/portal/api.js", "text/javascript"),
+    ("/portal/results.js", "text/javascript"),
     ("/portal/app.css", "text/css"),
     ("/portal/icon.svg", "image/svg+xml"),
 ];
@@ -83,6 +85,15 @@ async fn the_page_references_only_its_own_origin() {
             page.contains(&format!("\"{asset}\"")),
             "the page loads {asset}"
         );
+    }
+    // Every module a script imports is served next to it.
+    for (path, _) in ASSETS.iter().filter(|(p, _)| p.ends_with(".js")) {
+        let script = http.get(path).await.expect("request").text();
+        for import in script.split("from './").skip(1) {
+            let name = import.split('\'').next().unwrap_or_default();
+            let r = http.get(&format!("/portal/{name}")).await.expect("request");
+            assert_eq!(r.status, 200, "{path} imports ./{name}");
+        }
     }
     for (path, _) in ASSETS {
         // The SVG namespace is a name, not an address anything is fetched from.

@@ -5,7 +5,9 @@
 //! OpenAPI document: it is a page for people, not an API operation.
 
 use super::AppState;
+use super::error::ApiError;
 use axum::Router;
+use axum::extract::Path;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
@@ -73,49 +75,67 @@ impl Asset {
     }
 }
 
+const JAVASCRIPT: &str = "text/javascript; charset=utf-8";
+
 static INDEX: LazyLock<Asset> = LazyLock::new(|| {
     Asset::new(
         include_str!("../../web/index.html"),
         "text/html; charset=utf-8",
     )
 });
-static SCRIPT: LazyLock<Asset> = LazyLock::new(|| {
-    Asset::new(
-        include_str!("../../web/app.js"),
-        "text/javascript; charset=utf-8",
-    )
-});
-static STYLE: LazyLock<Asset> =
-    LazyLock::new(|| Asset::new(include_str!("../../web/app.css"), "text/css; charset=utf-8"));
-static ICON: LazyLock<Asset> =
-    LazyLock::new(|| Asset::new(include_str!("../../web/icon.svg"), "image/svg+xml"));
 
-/// The page and its assets; merged into the application router.
+/// The files under `/portal/`, by name: the page's JavaScript modules, style and icon.
+static FILES: LazyLock<[(&str, Asset); 5]> = LazyLock::new(|| {
+    [
+        (
+            "app.js",
+            Asset::new(include_str!("../../web/app.js"), JAVASCRIPT),
+        ),
+        (
+            "api.js",
+            Asset::new(include_str!("../../web/api.js"), JAVASCRIPT),
+        ),
+        (
+            "results.js",
+            Asset::new(include_str!("../../web/results.js"), JAVASCRIPT),
+        ),
+        (
+            "app.css",
+            Asset::new(include_str!("../../web/app.css"), "text/css; charset=utf-8"),
+        ),
+        (
+            "icon.svg",
+            Asset::new(include_str!("../../web/icon.svg"), "image/svg+xml"),
+        ),
+    ]
+});
+
+fn file(name: &str, headers: &HeaderMap) -> Response {
+    match FILES.iter().find(|(n, _)| *n == name) {
+        Some((_, asset)) => asset.serve(headers),
+        None => ApiError::NotFound(format!("no portal file '{name}'")).into_response(),
+    }
+}
+
+/// The page and its files; merged into the application router.
 pub fn router() -> Router<AppState> {
     Router::new()
         .route("/", get(index))
-        .route("/portal/app.js", get(script))
-        .route("/portal/app.css", get(style))
-        .route("/portal/icon.svg", get(icon))
-        .route("/favicon.ico", get(icon))
+        .route("/portal/{file}", get(portal_file))
+        .route("/favicon.ico", get(favicon))
 }
 
 /// `GET /`: the portal page.
-pub async fn index(headers: HeaderMap) -> Response {
+async fn index(headers: HeaderMap) -> Response {
     INDEX.serve(&headers)
 }
 
-/// `GET /portal/app.js`.
-pub async fn script(headers: HeaderMap) -> Response {
-    SCRIPT.serve(&headers)
+/// `GET /portal/{file}`.
+async fn portal_file(Path(name): Path<String>, headers: HeaderMap) -> Response {
+    file(&name, &headers)
 }
 
-/// `GET /portal/app.css`.
-pub async fn style(headers: HeaderMap) -> Response {
-    STYLE.serve(&headers)
-}
-
-/// `GET /portal/icon.svg` (also the favicon).
-pub async fn icon(headers: HeaderMap) -> Response {
-    ICON.serve(&headers)
+/// `GET /favicon.ico`: the icon, for browsers that ask before reading the page's link.
+async fn favicon(headers: HeaderMap) -> Response {
+    file("icon.svg", &headers)
 }
