@@ -5,15 +5,10 @@
 
 mod support;
 
-use dcr::config::ServeConfig;
-use dcr::server::start;
-use support::{Http, TempDir};
+use support::{Http, TempDir, shutdown, start};
 
 async fn serve(dir: &TempDir) -> (dcr::server::Running, Http) {
-    let mut config = ServeConfig::for_database(&dir.database_url());
-    config.bind = "127.0.0.1:0".into();
-    config.workers = Some(1);
-    let running = start(config).await.expect("server starts");
+    let running = start(dir).await;
     let http = Http::new(running.addr);
     (running, http)
 }
@@ -72,7 +67,7 @@ async fn page_and_assets_with_their_types_and_a_self_only_policy() {
         assert_eq!(other.status, 200, "{path}");
         assert_eq!(other.body, r.body, "{path}");
     }
-    running.shutdown().await;
+    shutdown(running).await;
 }
 
 #[tokio::test]
@@ -114,7 +109,7 @@ async fn the_page_references_only_its_own_origin() {
             assert!(!text.contains(outside), "{path} refers outside: {outside}");
         }
     }
-    running.shutdown().await;
+    shutdown(running).await;
 }
 
 #[tokio::test]
@@ -137,5 +132,5 @@ async fn portal_routes_stay_out_of_the_openapi_document() {
         missing.header("content-type"),
         Some("application/problem+json")
     );
-    running.shutdown().await;
+    shutdown(running).await;
 }
