@@ -6,6 +6,7 @@ pub mod meta;
 pub mod metrics;
 pub mod openapi;
 pub mod plots;
+pub mod portal;
 
 use crate::config::ServeConfig;
 use crate::jobs::worker::Runtime;
@@ -137,6 +138,7 @@ pub fn app(state: AppState) -> Router {
         .route("/readyz", get(meta::readyz))
         .route("/metrics", get(meta::metrics))
         .route("/openapi.json", get(meta::openapi))
+        .merge(portal::router())
         .fallback(|| async { ApiError::NotFound("no such resource".into()) })
         .route_layer(middleware::from_fn_with_state(
             state.clone(),
