@@ -31,3 +31,12 @@ CREATE TABLE IF NOT EXISTS job_results (
     id     TEXT PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
     result TEXT NOT NULL
 );
+-- lz4 compresses a result of a few hundred kilobytes several times faster than the
+-- default pglz; a server built without lz4 keeps the default.
+DO $$
+BEGIN
+    ALTER TABLE job_results ALTER COLUMN result SET COMPRESSION lz4;
+EXCEPTION WHEN OTHERS THEN
+    RAISE NOTICE 'lz4 unavailable, results use the default compression';
+END
+$$;

@@ -24,6 +24,11 @@ use tokio::sync::broadcast;
 
 pub struct PgStore {
     pool: PgPool,
+    /// Connections with `synchronous_commit = off`, for changes whose loss in a database
+    /// crash is harmless and which are fenced anyway: claims (the job is claimed again),
+    /// heartbeats, progress, and announcements. Accepting a job and its outcome always
+    /// wait for the WAL flush.
+    relaxed: PgPool,
     /// The NOTIFY channel of this schema's queue.
     channel: String,
     signals: broadcast::Sender<Signal>,
@@ -61,7 +66,12 @@ impl PgStore {
         let pool = PgPoolOptions::new()
             .max_connections(10)
             .acquire_timeout(Duration::from_secs(10))
-            .connect_with(options)
+            .connect_with(options.clone())
+            .await?;
+        let relaxed = PgPoolOptions::new()
+            .max_connections(6)
+            .acquire_timeout(Duration::from_secs(10))
+            .connect_with(options.options([("synchronous_commit", "off")]))
             .await?;
         sqlx::migrate!("migrations/postgres").run(&pool).await?;
         let (schema,): (String,) = sqlx::query_as("SELECT current_schema()")
@@ -90,6 +100,7 @@ impl PgStore {
         });
         Ok(PgStore {
             pool,
+            relaxed,
             channel,
             signals,
             listener,
@@ -113,7 +124,7 @@ impl PgStore {
     async fn announce_if(&self, moved: bool, signals: &[Signal]) -> StoreResult<bool> {
         if moved {
             for signal in signals {
-                self.notify(&self.pool, signal.clone()).await?;
+                self.notify(&self.relaxed, signal.clone()).await?;
             }
         }
         Ok(moved)
@@ -279,11 +290,11 @@ impl JobStore for PgStore {
         .bind(worker)
         .bind(now + lease_ms)
         .bind(now)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.relaxed)
         .await?;
         let claim = row.map(Claim::from);
         if let Some(c) = &claim {
-            self.notify(&self.pool, Signal::Changed(c.id.clone(), Status::Running))
+            self.notify(&self.relaxed, Signal::Changed(c.id.clone(), Status::Running))
                 .await?;
         }
         Ok(claim)
@@ -297,7 +308,7 @@ impl JobStore for PgStore {
         .bind(now_ms() + lease_ms)
         .bind(id)
         .bind(attempt)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.relaxed)
         .await?;
         Ok(match row {
             None => Heartbeat::Lost,
@@ -314,7 +325,7 @@ impl JobStore for PgStore {
         .bind(now_ms())
         .bind(id)
         .bind(attempt)
-        .execute(&self.pool)
+        .execute(&self.relaxed)
         .await?;
         self.announce_if(
             done.rows_affected() == 1,
@@ -405,11 +416,11 @@ impl JobStore for PgStore {
         .await?;
         match row.as_ref().map(|(s,)| s.as_str()) {
             Some("running") => {
-                self.notify(&self.pool, Signal::CancelRequested(id.into()))
+                self.notify(&self.relaxed, Signal::CancelRequested(id.into()))
                     .await?
             }
             Some(_) => {
-                self.notify(&self.pool, Signal::Changed(id.into(), Status::Cancelled))
+                self.notify(&self.relaxed, Signal::Changed(id.into(), Status::Cancelled))
                     .await?
             }
             None => {}
@@ -447,10 +458,10 @@ impl JobStore for PgStore {
                 .map(|(id, s)| (id.clone(), Status::parse(s).unwrap_or(Status::Queued))),
         );
         for (id, status) in changed {
-            self.notify(&self.pool, Signal::Changed(id, status)).await?;
+            self.notify(&self.relaxed, Signal::Changed(id, status)).await?;
         }
         if requeued.iter().any(|(_, s)| s == "queued") {
-            self.notify(&self.pool, Signal::Queued).await?;
+            self.notify(&self.relaxed, Signal::Queued).await?;
         }
         Ok(rescued)
     }
