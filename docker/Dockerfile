@@ -15,9 +15,10 @@ RUN --mount=type=cache,target=/usr/local/cargo/registry \
     && install -m 0755 target/release/dcr /usr/local/bin/dcr
 
 FROM debian:bookworm-slim
-# curl for the health check; ca-certificates for TLS connections to a managed database.
+# curl for the health check. (The PostgreSQL client is built without TLS: reach the
+# database over a private network, as in compose.yaml.)
 RUN apt-get update \
-    && apt-get install -y --no-install-recommends ca-certificates curl \
+    && apt-get install -y --no-install-recommends curl \
     && rm -rf /var/lib/apt/lists/* \
     && groupadd --system --gid 10001 dcr \
     && useradd --system --uid 10001 --gid dcr --home-dir /data --no-create-home --shell /usr/sbin/nologin dcr \
