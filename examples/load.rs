@@ -204,5 +204,9 @@ async fn main() {
 }
 
 fn ms(rfc3339: &str) -> Option<i64> {
-    Some(chrono::DateTime::parse_from_rfc3339(rfc3339).ok()?.timestamp_millis())
+    Some(
+        chrono::DateTime::parse_from_rfc3339(rfc3339)
+            .ok()?
+            .timestamp_millis(),
+    )
 }

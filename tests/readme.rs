@@ -59,10 +59,22 @@ async fn the_readme_curl_session_works_as_pasted() {
         assert!(text.contains("<svg"), "{svg}");
     }
     assert!(stdout.contains("\"plots\":["), "the plot list was printed");
-    assert!(stdout.contains("event: status"), "the event stream was printed");
-    assert!(stdout.contains("\"status\":\"cancelled\"") || stdout.contains("\"cancel_requested\":true"));
+    assert!(
+        stdout.contains("event: status"),
+        "the event stream was printed"
+    );
+    assert!(
+        stdout.contains("\"status\":\"cancelled\"") || stdout.contains("\"cancel_requested\":true")
+    );
     // The bad document's answer names the field.
-    assert!(stdout.contains("\"status\":422"), "{}", support::truncate(&stdout, 3000));
-    assert!(stdout.contains("/counterweights/0/"), "the 422 names the field");
+    assert!(
+        stdout.contains("\"status\":422"),
+        "{}",
+        support::truncate(&stdout, 3000)
+    );
+    assert!(
+        stdout.contains("/counterweights/0/"),
+        "the 422 names the field"
+    );
     shutdown(running).await;
 }

@@ -294,8 +294,11 @@ impl JobStore for PgStore {
         .await?;
         let claim = row.map(Claim::from);
         if let Some(c) = &claim {
-            self.notify(&self.relaxed, Signal::Changed(c.id.clone(), Status::Running))
-                .await?;
+            self.notify(
+                &self.relaxed,
+                Signal::Changed(c.id.clone(), Status::Running),
+            )
+            .await?;
         }
         Ok(claim)
     }
@@ -458,7 +461,8 @@ impl JobStore for PgStore {
                 .map(|(id, s)| (id.clone(), Status::parse(s).unwrap_or(Status::Queued))),
         );
         for (id, status) in changed {
-            self.notify(&self.relaxed, Signal::Changed(id, status)).await?;
+            self.notify(&self.relaxed, Signal::Changed(id, status))
+                .await?;
         }
         if requeued.iter().any(|(_, s)| s == "queued") {
             self.notify(&self.relaxed, Signal::Queued).await?;
