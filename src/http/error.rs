@@ -78,6 +78,18 @@ impl From<ValidationError> for ApiError {
 }
 
 impl ApiError {
+    /// A bad query or header parameter: 400 naming it and the rule it breaks.
+    pub fn bad_parameter(name: &str, detail: impl Into<String>) -> ApiError {
+        let detail = detail.into();
+        ApiError::BadRequest(
+            format!("{name}: {detail}"),
+            vec![FieldError {
+                pointer: name.into(),
+                detail,
+            }],
+        )
+    }
+
     fn parts(&self) -> (StatusCode, &'static str, &'static str) {
         match self {
             ApiError::Invalid(_) => (

@@ -366,18 +366,9 @@ pub async fn list(
     Tenant(tenant): Tenant,
     Query(p): Query<ListParams>,
 ) -> Result<Json<JobList>, ApiError> {
-    let bad = |pointer: &str, detail: &str| {
-        ApiError::BadRequest(
-            format!("{pointer}: {detail}"),
-            vec![FieldError {
-                pointer: pointer.into(),
-                detail: detail.into(),
-            }],
-        )
-    };
     let limit = p.limit.unwrap_or(50);
     if !(1..=200).contains(&limit) {
-        return Err(bad("limit", "must be in 1..=200"));
+        return Err(ApiError::bad_parameter("limit", "must be in 1..=200"));
     }
     let cursor = match p.cursor.as_deref() {
         None => None,
@@ -385,7 +376,9 @@ pub async fn list(
             let parsed = c
                 .split_once('_')
                 .and_then(|(ms, id)| Some((ms.parse::<i64>().ok()?, id.to_string())));
-            Some(parsed.ok_or_else(|| bad("cursor", "not a cursor from next_cursor"))?)
+            Some(parsed.ok_or_else(|| {
+                ApiError::bad_parameter("cursor", "not a cursor from next_cursor")
+            })?)
         }
     };
     let query = ListQuery {

@@ -1,6 +1,6 @@
 //! `/v1/jobs/{id}/plots`: the plots a succeeded job's result can draw, as SVG.
 
-use super::error::{ApiError, FieldError, Problem};
+use super::error::{ApiError, Problem};
 use super::jobs::stored_result;
 use super::{AppState, Tenant};
 use crate::plots::{
@@ -43,23 +43,13 @@ pub struct PlotQuery {
     pub height: Option<String>,
 }
 
-fn bad_parameter(name: &str, detail: String) -> ApiError {
-    ApiError::BadRequest(
-        format!("{name}: {detail}"),
-        vec![FieldError {
-            pointer: name.into(),
-            detail,
-        }],
-    )
-}
-
 fn pixels(name: &str, value: Option<&str>) -> Result<Option<u32>, ApiError> {
     let Some(text) = value else {
         return Ok(None);
     };
     match text.parse::<u32>() {
         Ok(px) if (MIN_SIZE_PX..=MAX_SIZE_PX).contains(&px) => Ok(Some(px)),
-        _ => Err(bad_parameter(
+        _ => Err(ApiError::bad_parameter(
             name,
             format!(
                 "must be a whole number of pixels in {MIN_SIZE_PX}..={MAX_SIZE_PX}, got '{text}'"
@@ -74,7 +64,7 @@ impl PlotQuery {
             None | Some("vs") => Profile::Vs,
             Some("cs") => Profile::Cs,
             Some(other) => {
-                return Err(bad_parameter(
+                return Err(ApiError::bad_parameter(
                     "profile",
                     format!("must be 'vs' or 'cs', got '{other}'"),
                 ));

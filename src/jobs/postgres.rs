@@ -13,7 +13,9 @@
 //! - migrations run under sqlx's advisory lock, so nodes starting together are safe.
 
 use super::model::*;
-use super::row::{ClaimRow, JobRow, lease_expired_error, now_ms, page, record_columns, to_json};
+use super::row::{
+    ClaimRow, JobRow, KeyedRow, lease_expired_error, now_ms, page, record_columns, to_json,
+};
 use super::store::{Counts, JobStore, Page, Signal, StoreResult};
 use async_trait::async_trait;
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
@@ -225,20 +227,17 @@ impl JobStore for PgStore {
         key: &str,
         request_hash: &str,
     ) -> StoreResult<Option<Inserted>> {
-        let row: Option<(String, String)> = sqlx::query_as(
-            "SELECT id, request_hash FROM jobs WHERE tenant = $1 AND idempotency_key = $2",
-        )
+        sqlx::query_as::<_, KeyedRow>(concat!(
+            "SELECT ",
+            record_columns!(),
+            ", request_hash FROM jobs WHERE tenant = $1 AND idempotency_key = $2"
+        ))
         .bind(tenant)
         .bind(key)
         .fetch_optional(&self.pool)
-        .await?;
-        let Some((id, hash)) = row else {
-            return Ok(None);
-        };
-        if hash != request_hash {
-            return Ok(Some(Inserted::KeyConflict));
-        }
-        Ok(self.fetch(tenant, &id).await?.map(Inserted::Replayed))
+        .await?
+        .map(|row| row.replay_of(request_hash))
+        .transpose()
     }
 
     async fn get(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {

@@ -30,6 +30,25 @@ pub(crate) struct JobRow {
     updated_at: i64,
 }
 
+/// A job's row with the hash of the request that created it, for idempotency keys.
+#[derive(Debug, sqlx::FromRow)]
+pub(crate) struct KeyedRow {
+    #[sqlx(flatten)]
+    row: JobRow,
+    request_hash: String,
+}
+
+impl KeyedRow {
+    /// A replay when the request matches the one that created the job, else a conflict.
+    pub fn replay_of(self, request_hash: &str) -> StoreResult<Inserted> {
+        if self.request_hash == request_hash {
+            Ok(Inserted::Replayed(self.row.into_record()?))
+        } else {
+            Ok(Inserted::KeyConflict)
+        }
+    }
+}
+
 /// A claimed job's row.
 #[derive(Debug, sqlx::FromRow)]
 pub(crate) struct ClaimRow {

@@ -3,7 +3,9 @@
 //! under SQLite's one-writer lock.
 
 use super::model::*;
-use super::row::{ClaimRow, JobRow, lease_expired_error, now_ms, page, record_columns, to_json};
+use super::row::{
+    ClaimRow, JobRow, KeyedRow, lease_expired_error, now_ms, page, record_columns, to_json,
+};
 use super::store::{Counts, JobStore, Page, StoreResult};
 use async_trait::async_trait;
 use sqlx::Row;
@@ -122,20 +124,17 @@ impl JobStore for SqliteStore {
         key: &str,
         request_hash: &str,
     ) -> StoreResult<Option<Inserted>> {
-        let row: Option<(String, String)> = sqlx::query_as(
-            "SELECT id, request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?",
-        )
+        sqlx::query_as::<_, KeyedRow>(concat!(
+            "SELECT ",
+            record_columns!(),
+            ", request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
+        ))
         .bind(tenant)
         .bind(key)
         .fetch_optional(&self.pool)
-        .await?;
-        let Some((id, hash)) = row else {
-            return Ok(None);
-        };
-        if hash != request_hash {
-            return Ok(Some(Inserted::KeyConflict));
-        }
-        Ok(self.fetch(tenant, &id).await?.map(Inserted::Replayed))
+        .await?
+        .map(|row| row.replay_of(request_hash))
+        .transpose()
     }
 
     async fn get(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
