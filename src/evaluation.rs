@@ -1,15 +1,19 @@
-//! One evaluation profile of a job, precomputed once: the wrench decomposition and its
-//! RMS forms. Every later question (RMS tables, objectives, traces) reads from here.
+//! One evaluation profile of a job, precomputed once: the wrench decomposition, and its
+//! RMS forms when an objective needs them. Every later question (RMS tables,
+//! objectives, traces) reads from here.
 
 use crate::mechanism::{Decomposition, RmsForms, RmsValues};
 use crate::model::{Job, SpeedProfile};
 use serde::Serialize;
+use std::sync::OnceLock;
 
 #[derive(Debug, Clone)]
 pub struct ProfileEvaluation {
     pub profile: SpeedProfile,
     pub decomposition: Decomposition,
-    pub forms: RmsForms,
+    /// The QR forms, built on first use: only a profile that is optimised over needs
+    /// them, a table at a few masses is cheaper summed directly.
+    forms: OnceLock<RmsForms>,
 }
 
 impl ProfileEvaluation {
@@ -21,21 +25,27 @@ impl ProfileEvaluation {
             &profile,
             job.sample_rate,
         );
-        let forms = RmsForms::new(&decomposition);
         ProfileEvaluation {
             profile,
             decomposition,
-            forms,
+            forms: OnceLock::new(),
         }
+    }
+
+    /// The RMS forms of the decomposition, for objectives evaluated many times.
+    pub fn forms(&self) -> &RmsForms {
+        self.forms
+            .get_or_init(|| RmsForms::new(&self.decomposition))
     }
 
     /// RMS table without counterweights (μ = 0).
     pub fn unbalanced(&self) -> RmsValues {
-        self.forms.table(&vec![0.0; self.forms.counterweights()])
+        self.rms(&vec![0.0; self.decomposition.counterweights()])
     }
 
+    /// RMS table at masses μ, summed over the samples.
     pub fn rms(&self, masses: &[f64]) -> RmsValues {
-        self.forms.table(masses)
+        self.decomposition.rms(masses)
     }
 }
 

@@ -161,3 +161,50 @@ fn constant_speed_motion_has_no_angular_acceleration() {
     assert_eq!(m.acceleration, 0.0);
     assert!((m.speed - 2000.0 * std::f64::consts::TAU / 60.0).abs() < 1e-12);
 }
+
+/// The blocked, vectorised wrench kernel against the body-by-body sum at every sample,
+/// with a sample count that leaves a partial last block and a ramp that ends mid-block.
+#[test]
+fn decomposition_matches_the_body_sum_at_every_sample() {
+    let job = common::preset_job(json!({
+        "kind": "analyze",
+        "sample_rate_hz": 997,
+        "speeds": {"vs": {"from_rpm": 300, "to_rpm": 4000, "ramp_s": 0.3111, "hold_s": 0.2}},
+        "mechanism": {"layout": [
+            {"origin_mm": [-150, 10], "rotation_deg": 35, "z_mm": {"crank": 40, "coupler": 20, "rocker": 0}, "phase_deg": 10},
+            {"origin_mm": [150, -10], "rotation_deg": 200, "mirror": true, "z_mm": -60, "phase_deg": 250}
+        ]}
+    }));
+    let masses = [1.3, 0.2, 2.2, 0.9];
+    let profile = job.vs;
+    let d = Decomposition::compute(
+        &job.mechanism,
+        &job.counterweights,
+        &job.block.cog,
+        &profile,
+        job.sample_rate,
+    );
+    assert!(d.samples() % 64 != 0, "{} samples", d.samples());
+    for k in 0..d.samples() {
+        let t = k as f64 / job.sample_rate;
+        let direct = shaking_wrench(
+            &body_states(
+                &job.mechanism,
+                &job.counterweights,
+                &masses,
+                profile.crank_motion(t),
+            ),
+            &job.block.cog,
+        );
+        let w = d.wrench(&masses, k);
+        let scale = direct.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        for c in 0..6 {
+            assert!(
+                (w[c] - direct[c]).abs() < 1e-12 * scale,
+                "component {c} at sample {k}: {} vs {}",
+                w[c],
+                direct[c]
+            );
+        }
+    }
+}

@@ -154,17 +154,19 @@ fn full_force_balance_removes_the_shaking_force() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(32))]
 
-    /// The QR forms give the RMS of the samples for any masses, to rounding.
+    /// The QR forms and the lane-wise direct sum both give the RMS of the samples for
+    /// any masses, to rounding; the reference is a plain sequential sum of the series.
     #[test]
     fn rms_forms_match_direct_summation(masses in prop::array::uniform4(0.0f64..10.0)) {
         let job = common::preset_job(json!({"kind": "analyze", "speeds": {"vs": {"ramp_s": 0.2}}}));
         let eval = ProfileEvaluation::new(&job, job.vs);
-        let table = eval.rms(&masses);
+        let (forms, direct) = (eval.forms().table(&masses), eval.rms(&masses));
         let d = &eval.decomposition;
         for c in 0..6 {
             let ms: f64 = d.component(&masses, c).iter().map(|x| x * x).sum::<f64>() / d.samples() as f64;
-            let scale = if c < 3 { table[6] } else { table[7] };
-            prop_assert!((ms.sqrt() - table[c]).abs() <= 1e-12 * scale.max(1e-300));
+            let scale = if c < 3 { forms[6] } else { forms[7] };
+            prop_assert!((ms.sqrt() - forms[c]).abs() <= 1e-12 * scale.max(1e-300));
+            prop_assert!((ms.sqrt() - direct[c]).abs() <= 1e-12 * scale.max(1e-300));
         }
     }
 }

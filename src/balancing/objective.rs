@@ -101,7 +101,7 @@ impl Objective {
             let scale = if first == 0 { 1.0 } else { moment_unit };
             build_group(eval, settings.metric, first, scale)
         });
-        let zero = vec![0.0; eval.forms.counterweights()];
+        let zero = vec![0.0; eval.forms().counterweights()];
         let mut references = [1.0, 1.0];
         for (g, sigma) in groups
             .iter_mut()
@@ -168,12 +168,12 @@ impl Objective {
 }
 
 fn build_group(eval: &ProfileEvaluation, metric: MetricDto, first: usize, scale: f64) -> Group {
-    let bases = eval.forms.counterweights() + 1;
+    let bases = eval.forms().counterweights() + 1;
     match metric {
         MetricDto::Rms => {
-            let rows: Vec<_> = (first..first + 3).map(|c| eval.forms.factor(c)).collect();
+            let rows: Vec<_> = (first..first + 3).map(|c| eval.forms().factor(c)).collect();
             let dim: usize = rows.iter().map(|r| r.nrows()).sum();
-            let s = scale / (eval.forms.samples().max(1) as f64).sqrt();
+            let s = scale / (eval.forms().samples().max(1) as f64).sqrt();
             let mut blocks = Vec::with_capacity(dim * bases);
             for r in rows {
                 for i in 0..r.nrows() {

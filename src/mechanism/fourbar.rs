@@ -76,6 +76,8 @@ impl FourBarState {
 
     /// [`Self::solve`] with the crank direction e^{iθ2} given (a unit complex number), so
     /// that callers placing several mechanisms on one crank angle share its sin/cos.
+    /// Inlined so that the wrench kernel's loop over samples vectorises through it.
+    #[inline(always)]
     pub fn solve_direction(link: &Linkage, e2: C64, omega2: f64, alpha2: f64) -> FourBarState {
         let (a, b, c, d) = (link.crank, link.coupler, link.rocker_joint, link.ground);
         let pa = e2 * a;
@@ -114,7 +116,7 @@ impl FourBarState {
         }
     }
 
-    fn index(link: Link) -> usize {
+    pub(crate) fn index(link: Link) -> usize {
         match link {
             Link::Crank => 0,
             Link::Coupler => 1,

@@ -16,6 +16,18 @@ pub const ROWS: [&str; 8] = ["Fx", "Fy", "Fz", "Tx", "Ty", "Tz", "F", "T"];
 /// RMS values in SI (N, N·m) in the order of [`ROWS`].
 pub type RmsValues = [f64; 8];
 
+/// The RMS table from the six sums of squares over `samples` samples.
+pub(crate) fn rms_from_sums(ss: &[f64; 6], samples: usize) -> RmsValues {
+    let n = samples.max(1) as f64;
+    let mut out = [0.0; 8];
+    for c in 0..6 {
+        out[c] = (ss[c] / n).sqrt();
+    }
+    out[6] = ((ss[0] + ss[1] + ss[2]) / n).sqrt();
+    out[7] = ((ss[3] + ss[4] + ss[5]) / n).sqrt();
+    out
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct RmsForms {
     samples: usize,
@@ -66,15 +78,8 @@ impl RmsForms {
 
     /// RMS of Fx … Tz, |F| and |T| at masses μ (SI).
     pub fn table(&self, masses: &[f64]) -> RmsValues {
-        let n = self.samples.max(1) as f64;
         let ss: [f64; 6] = std::array::from_fn(|c| self.sum_of_squares(c, masses));
-        let mut out = [0.0; 8];
-        for c in 0..6 {
-            out[c] = (ss[c] / n).sqrt();
-        }
-        out[6] = ((ss[0] + ss[1] + ss[2]) / n).sqrt();
-        out[7] = ((ss[3] + ss[4] + ss[5]) / n).sqrt();
-        out
+        rms_from_sums(&ss, self.samples)
     }
 
     /// The R factors, for solvers that work on the quadratic forms directly.

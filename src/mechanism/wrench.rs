@@ -9,7 +9,8 @@
 
 use super::fourbar::FourBarState;
 use super::placement::Frame;
-use crate::model::{Counterweight, Link, Mechanism, SpeedProfile};
+use super::rms::{RmsValues, rms_from_sums};
+use crate::model::{Counterweight, Link, Linkage, Mechanism, SpeedProfile};
 use nalgebra::{Complex, Vector3};
 
 /// Component order of a wrench sample: Fx, Fy, Fz (N), Tx, Ty, Tz (N·m).
@@ -25,8 +26,7 @@ pub struct Decomposition {
     data: Vec<f64>,
 }
 
-/// In-plane force and its moment about the local origin, summed over bodies in a
-/// mechanism's local frame before mapping to the engine frame once.
+/// In-plane force and its moment about the local origin, in a mechanism's local frame.
 #[derive(Debug, Clone, Copy, Default)]
 struct LocalWrench {
     fx: f64,
@@ -34,22 +34,7 @@ struct LocalWrench {
     moment: [f64; 3],
 }
 
-impl LocalWrench {
-    /// Adds a body of mass `mass` at local point `r` in plane `z` with acceleration `acc`,
-    /// plus its spin term I·α about the local normal.
-    #[inline]
-    fn add(&mut self, mass: f64, r: Complex<f64>, z: f64, acc: Complex<f64>, spin: f64) {
-        let (fx, fy) = (-mass * acc.re, -mass * acc.im);
-        self.fx += fx;
-        self.fy += fy;
-        // (r_x, r_y, z) × (f_x, f_y, 0)
-        self.moment[0] -= z * fy;
-        self.moment[1] += z * fx;
-        self.moment[2] += r.re * fy - r.im * fx - spin;
-    }
-}
-
-/// A placed mechanism's map to the engine frame, as plain numbers for the hot loop.
+/// A placed mechanism's map to the engine frame, as plain numbers.
 #[derive(Debug, Clone, Copy)]
 struct EngineMap {
     /// A_m · blockdiag(R·S, 1), row-major.
@@ -94,6 +79,219 @@ impl EngineMap {
     }
 }
 
+/// The six component series of `basis` at samples `first .. first + n`.
+fn block_series(
+    data: &mut [f64],
+    samples: usize,
+    basis: usize,
+    first: usize,
+    n: usize,
+) -> [&mut [f64]; 6] {
+    let mut series = data[basis * 6 * samples..(basis + 1) * 6 * samples]
+        .chunks_exact_mut(samples)
+        .map(|s| &mut s[first..first + n]);
+    std::array::from_fn(|_| series.next().expect("six components"))
+}
+
+/// Samples per block of [`Decomposition::compute`]: a block's kinematics stay in L1, and
+/// every loop over it is straight-line arithmetic over arrays, which the compiler turns
+/// into SIMD code.
+const BLOCK: usize = 64;
+
+type Lanes = [f64; BLOCK];
+
+/// One mechanism's kinematics over a block of samples, one array per quantity. Per link
+/// (crank, coupler, rocker): e^{iθ} and u = (iα − ω²)·e^{iθ}, so that a body point p
+/// has r = O + e·p and a = a_O + u·p.
+struct BlockKinematics {
+    e: [[Lanes; 2]; 3],
+    u: [[Lanes; 2]; 3],
+    alpha: [Lanes; 3],
+    /// Each link's origin and its acceleration: O2 = 0, joint A, O4 = (d, 0).
+    origin: [[Lanes; 2]; 3],
+    accel_origin: [[Lanes; 2]; 3],
+}
+
+impl BlockKinematics {
+    fn new(linkage: &Linkage) -> BlockKinematics {
+        let zero = [[0.0; BLOCK]; 2];
+        BlockKinematics {
+            e: [zero; 3],
+            u: [zero; 3],
+            alpha: [[0.0; BLOCK]; 3],
+            origin: [zero, zero, [[linkage.ground; BLOCK], [0.0; BLOCK]]],
+            accel_origin: [zero; 3],
+        }
+    }
+
+    /// Solves the four-bar at every lane: crank direction (`cos`, `sin`), speed, acceleration.
+    #[inline(always)]
+    fn solve(&mut self, linkage: &Linkage, crank: &BlockCrank, phase: Complex<f64>) {
+        for i in 0..BLOCK {
+            let e2 = Complex::new(crank.cos[i], crank.sin[i]) * phase;
+            let s = FourBarState::solve_direction(linkage, e2, crank.speed[i], crank.accel[i]);
+            for k in 0..3 {
+                let (e, w, al) = (s.direction[k], s.omega[k], s.alpha[k]);
+                let u = Complex::new(-w * w, al) * e;
+                self.e[k][0][i] = e.re;
+                self.e[k][1][i] = e.im;
+                self.u[k][0][i] = u.re;
+                self.u[k][1][i] = u.im;
+                self.alpha[k][i] = al;
+            }
+            self.origin[1][0][i] = s.a.re;
+            self.origin[1][1][i] = s.a.im;
+            self.accel_origin[1][0][i] = s.accel_a.re;
+            self.accel_origin[1][1][i] = s.accel_a.im;
+        }
+    }
+
+    /// Adds (or with `ASSIGN`, writes) the engine-frame wrench of `body` at the first
+    /// `n` lanes to the six component series `out`.
+    #[inline(always)]
+    fn add_body<const ASSIGN: bool>(&self, body: &PlacedBody, n: usize, out: [&mut [f64]; 6]) {
+        let n = n.min(BLOCK);
+        let k = FourBarState::index(body.link);
+        let (e, u, alpha) = (&self.e[k], &self.u[k], &self.alpha[k]);
+        let (origin, accel_origin) = (&self.origin[k], &self.accel_origin[k]);
+        let (p, m, inertia, map) = (body.point, body.mass, body.inertia, &body.map);
+        let [o0, o1, o2, o3, o4, o5] = out.map(|o| &mut o[..n]);
+        for i in 0..n {
+            let rx = origin[0][i] + e[0][i] * p.re - e[1][i] * p.im;
+            let ry = origin[1][i] + e[0][i] * p.im + e[1][i] * p.re;
+            let ax = accel_origin[0][i] + u[0][i] * p.re - u[1][i] * p.im;
+            let ay = accel_origin[1][i] + u[0][i] * p.im + u[1][i] * p.re;
+            let (fx, fy) = (-m * ax, -m * ay);
+            let mz = rx * fy - ry * fx - inertia * alpha[i];
+            let w = |c: usize| map[c][0] * fx + map[c][1] * fy + map[c][2] * mz;
+            for (c, o) in [
+                &mut o0[i], &mut o1[i], &mut o2[i], &mut o3[i], &mut o4[i], &mut o5[i],
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                *o = if ASSIGN { w(c) } else { *o + w(c) };
+            }
+        }
+    }
+}
+
+/// The crank's motion over a block of samples.
+struct BlockCrank {
+    cos: Lanes,
+    sin: Lanes,
+    speed: Lanes,
+    accel: Lanes,
+}
+
+impl BlockCrank {
+    fn at(profile: &SpeedProfile, sample_rate: f64, first: usize) -> BlockCrank {
+        let mut b = BlockCrank {
+            cos: [0.0; BLOCK],
+            sin: [0.0; BLOCK],
+            speed: [0.0; BLOCK],
+            accel: [0.0; BLOCK],
+        };
+        for i in 0..BLOCK {
+            let crank = profile.crank_motion((first + i) as f64 / sample_rate);
+            (b.sin[i], b.cos[i]) = crank.angle.sin_cos();
+            b.speed[i] = crank.speed;
+            b.accel[i] = crank.acceleration;
+        }
+        b
+    }
+}
+
+/// A body of a placed mechanism: a link or a counterweight per kilogram, with the map
+/// from its local (f_x, f_y, m_z) to the engine-frame wrench about the block's COG (the
+/// z × f moment of its plane folded in).
+struct PlacedBody {
+    link: Link,
+    point: Complex<f64>,
+    mass: f64,
+    inertia: f64,
+    map: [[f64; 3]; 6],
+}
+
+impl PlacedBody {
+    fn new(
+        map: &EngineMap,
+        frame: &Frame,
+        link: Link,
+        point: [f64; 2],
+        mass: f64,
+        inertia: f64,
+    ) -> PlacedBody {
+        let z = frame.planes.of(link);
+        // Unit local wrenches of f_x, f_y and m_z, each with the moment z × f of its plane.
+        let columns = [
+            LocalWrench {
+                fx: 1.0,
+                fy: 0.0,
+                moment: [0.0, z, 0.0],
+            },
+            LocalWrench {
+                fx: 0.0,
+                fy: 1.0,
+                moment: [-z, 0.0, 0.0],
+            },
+            LocalWrench {
+                fx: 0.0,
+                fy: 0.0,
+                moment: [0.0, 0.0, 1.0],
+            },
+        ]
+        .map(|w| map.wrench(&w));
+        PlacedBody {
+            link,
+            point: Complex::new(point[0], point[1]),
+            mass,
+            inertia,
+            map: std::array::from_fn(|c| std::array::from_fn(|j| columns[j][c])),
+        }
+    }
+}
+
+/// What the wrench kernel needs of both placed mechanisms.
+struct MechanismBodies<'a> {
+    linkage: &'a Linkage,
+    links: &'a [Vec<PlacedBody>; 2],
+    attached: &'a [Vec<(usize, PlacedBody)>; 2],
+    phases: [Complex<f64>; 2],
+}
+
+/// The sample loop of [`Decomposition::compute`], block by block. Compiled also for
+/// AVX2 with FMA and chosen at run time, so the same binary vectorises four samples wide
+/// where the CPU can (the results differ from the SSE2 build only in the last bits).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn fill(
+    data: &mut [f64],
+    samples: usize,
+    profile: &SpeedProfile,
+    sample_rate: f64,
+    bodies: &MechanismBodies,
+) {
+    let mut kin = BlockKinematics::new(bodies.linkage);
+    for first in (0..samples).step_by(BLOCK) {
+        let n = BLOCK.min(samples - first);
+        let crank = BlockCrank::at(profile, sample_rate, first);
+
+        for m in 0..2 {
+            kin.solve(bodies.linkage, &crank, bodies.phases[m]);
+            for (b, body) in bodies.links[m].iter().enumerate() {
+                if m == 0 && b == 0 {
+                    kin.add_body::<true>(body, n, block_series(data, samples, 0, first, n));
+                } else {
+                    kin.add_body::<false>(body, n, block_series(data, samples, 0, first, n));
+                }
+            }
+            for (basis, body) in &bodies.attached[m] {
+                kin.add_body::<true>(body, n, block_series(data, samples, *basis, first, n));
+            }
+        }
+    }
+}
+
 impl Decomposition {
     /// Runs the kinematics once over `profile` and records F0 and every G_j.
     pub fn compute(
@@ -109,14 +307,34 @@ impl Decomposition {
         let frames = mechanism.placements.map(|p| Frame::new(mechanism, &p));
         let maps = frames.map(|f| EngineMap::new(&f, cog));
         let linkage = &mechanism.linkage;
-        let bodies = Link::ALL.map(|link| (link, *mechanism.body(link)));
-        // Per mechanism: (series index, link, body-frame position) of its counterweights.
-        let attached: [Vec<(usize, Link, [f64; 2])>; 2] = std::array::from_fn(|m| {
+        // Per mechanism: its three links, and (series index, body) of its counterweights.
+        let links: [Vec<PlacedBody>; 2] = std::array::from_fn(|m| {
+            Link::ALL
+                .iter()
+                .map(|&link| {
+                    let body = mechanism.body(link);
+                    PlacedBody::new(
+                        &maps[m],
+                        &frames[m],
+                        link,
+                        body.cog,
+                        body.mass,
+                        body.inertia,
+                    )
+                })
+                .collect()
+        });
+        let attached: [Vec<(usize, PlacedBody)>; 2] = std::array::from_fn(|m| {
             counterweights
                 .iter()
                 .enumerate()
                 .filter(|(_, cw)| cw.mechanism == m)
-                .map(|(j, cw)| (j + 1, cw.link, cw.position))
+                .map(|(j, cw)| {
+                    (
+                        j + 1,
+                        PlacedBody::new(&maps[m], &frames[m], cw.link, cw.position, 1.0, 0.0),
+                    )
+                })
                 .collect()
         });
         // e^{i(θ + phase)} = e^{iθ}·e^{i·phase}: one sin/cos per sample for both mechanisms,
@@ -125,43 +343,13 @@ impl Decomposition {
             let (s, c) = super::placement::snap_quarter(f.phase.sin(), f.phase.cos());
             Complex::new(c, s)
         });
-        for k in 0..samples {
-            let crank = profile.crank_motion(k as f64 / sample_rate);
-            let turn = Complex::from_polar(1.0, crank.angle);
-            let mut links_total = [0.0; 6];
-            for m in 0..2 {
-                let (frame, map) = (&frames[m], &maps[m]);
-                let state = FourBarState::solve_direction(
-                    linkage,
-                    turn * phases[m],
-                    crank.speed,
-                    crank.acceleration,
-                );
-                let mut local = LocalWrench::default();
-                for (link, body) in &bodies {
-                    let (r, a) = state.point_acceleration(linkage, *link, body.cog);
-                    let spin = body.inertia * state.angular_acceleration(*link);
-                    local.add(body.mass, r, frame.planes.of(*link), a, spin);
-                }
-                let w = map.wrench(&local);
-                for c in 0..6 {
-                    links_total[c] += w[c];
-                }
-                for &(basis, link, position) in &attached[m] {
-                    let (r, a) = state.point_acceleration(linkage, link, position);
-                    let mut unit = LocalWrench::default();
-                    unit.add(1.0, r, frame.planes.of(link), a, 0.0);
-                    let g = map.wrench(&unit);
-                    let base = basis * 6 * samples + k;
-                    for (c, v) in g.into_iter().enumerate() {
-                        data[base + c * samples] = v;
-                    }
-                }
-            }
-            for (c, v) in links_total.into_iter().enumerate() {
-                data[c * samples + k] = v;
-            }
-        }
+        let bodies = MechanismBodies {
+            linkage,
+            links: &links,
+            attached: &attached,
+            phases,
+        };
+        fill(&mut data, samples, profile, sample_rate, &bodies);
         Decomposition {
             samples,
             sample_rate,
@@ -202,6 +390,19 @@ impl Decomposition {
         w
     }
 
+    /// Σ_k F_c(t_k; μ)² by direct summation over the samples, eight partial sums wide.
+    pub fn sum_of_squares(&self, masses: &[f64], component: usize) -> f64 {
+        debug_assert_eq!(masses.len(), self.counterweights());
+        let series: Vec<&[f64]> = (0..self.bases).map(|b| self.series(b, component)).collect();
+        sum_of_squares(&series, masses)
+    }
+
+    /// RMS of Fx … Tz, |F| and |T| at masses μ (SI), summed directly over the samples.
+    pub fn rms(&self, masses: &[f64]) -> RmsValues {
+        let ss: [f64; 6] = std::array::from_fn(|c| self.sum_of_squares(masses, c));
+        rms_from_sums(&ss, self.samples)
+    }
+
     /// The whole time series of one component for masses μ.
     pub fn component(&self, masses: &[f64], component: usize) -> Vec<f64> {
         let mut out = self.series(0, component).to_vec();
@@ -212,4 +413,38 @@ impl Decomposition {
         }
         out
     }
+}
+
+/// Σ_k (s_0[k] + Σ_j μ_j s_{j+1}[k])²: blocks of eight samples summed lane-wise, so that
+/// the loop vectorises (the rounding differs from a sequential sum only in the last bits).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn sum_of_squares(series: &[&[f64]], masses: &[f64]) -> f64 {
+    const W: usize = 8;
+    let n = series[0].len();
+    let full = n - n % W;
+    let mut lanes = [0.0; W];
+    for start in (0..full).step_by(W) {
+        let mut v: [f64; W] = series[0][start..start + W]
+            .try_into()
+            .expect("eight samples");
+        for (s, mu) in series[1..].iter().zip(masses) {
+            for (x, g) in v.iter_mut().zip(&s[start..start + W]) {
+                *x += mu * g;
+            }
+        }
+        for (l, x) in lanes.iter_mut().zip(v) {
+            *l += x * x;
+        }
+    }
+    let mut total: f64 = lanes.iter().sum();
+    for k in full..n {
+        let x = series[0][k]
+            + series[1..]
+                .iter()
+                .zip(masses)
+                .map(|(s, mu)| mu * s[k])
+                .sum::<f64>();
+        total += x * x;
+    }
+    total
 }
