@@ -9,7 +9,9 @@
 //! Phase 2, sustained: submits the same job (analyses off) at RATE per second for
 //! DURATION seconds from CONCURRENCY client tasks while another task polls
 //! `GET /v1/jobs/{id}` of submitted jobs; prints the completion rate and the GET latency
-//! percentiles, and the claim latency (created → started) of the submitted jobs. Requests
+//! percentiles, the steady-state completion rate (jobs finished between 1 s into the
+//! submission and its end, per second) with the backlog left when submission ended, and
+//! the claim latency (created → started) of the submitted jobs. Requests
 //! are bounded in count and time; it stops by itself.
 
 use serde_json::{Value, json};
@@ -108,6 +110,7 @@ async fn main() {
     let ids = Arc::new(Mutex::new(Vec::<(String, String)>::new()));
     let total = (rate * duration).round() as usize;
     let started = Instant::now();
+    let started_ms = chrono::Utc::now().timestamp_millis();
     let interval = Duration::from_secs_f64(concurrency as f64 / rate);
     let mut submitters = Vec::new();
     for c in 0..concurrency {
@@ -166,6 +169,7 @@ async fn main() {
     let deadline = Instant::now() + Duration::from_secs(120);
     let mut last_done = started.elapsed();
     let mut claims = Vec::with_capacity(ids.len());
+    let mut finished = Vec::with_capacity(ids.len());
     for (url, id) in &ids {
         let done = wait_finished(&client, url, id, deadline).await;
         last_done = last_done.max(started.elapsed());
@@ -175,7 +179,18 @@ async fn main() {
         ) {
             claims.push((started - created) as f64);
         }
+        if let Some(f) = done["finished_at"].as_str().and_then(ms) {
+            finished.push(f - started_ms);
+        }
     }
+    // Steady state: completions inside the submission window after its first second,
+    // per second of that window; and what was still unfinished when submission ended.
+    let window_ms = (submitted_in * 1e3) as i64;
+    let steady = finished
+        .iter()
+        .filter(|&&f| f >= 1000 && f < window_ms)
+        .count();
+    let backlog = ids.len() - finished.iter().filter(|&&f| f < window_ms).count();
     claims.sort_by(f64::total_cmp);
     latencies.sort_by(f64::total_cmp);
     println!(
@@ -186,6 +201,11 @@ async fn main() {
         rejected,
         last_done.as_secs_f64(),
         ids.len() as f64 / last_done.as_secs_f64()
+    );
+    println!(
+        "steady state: {:.0} jobs/s completed from 1 s to the end of submission; {} unfinished when submission ended",
+        steady as f64 / ((window_ms - 1000).max(1) as f64 / 1e3),
+        backlog
     );
     println!(
         "GET /v1/jobs/{{id}} under load: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms (n = {})",

@@ -32,6 +32,7 @@ impl SqliteStore {
         let max = if url.contains(":memory:") { 1 } else { 8 };
         let pool = SqlitePoolOptions::new()
             .max_connections(max)
+            .test_before_acquire(false)
             .connect_with(options)
             .await?;
         sqlx::migrate!("migrations/sqlite").run(&pool).await?;
@@ -143,15 +144,14 @@ impl JobStore for SqliteStore {
 
     async fn result(&self, tenant: &str, id: &str) -> StoreResult<Option<String>> {
         let row = sqlx::query(
-            "SELECT r.result FROM job_results r JOIN jobs j ON j.id = r.id
-             WHERE r.id = ? AND j.tenant = ? AND j.status = 'succeeded'",
+            "SELECT result FROM jobs WHERE id = ? AND tenant = ? AND status = 'succeeded'",
         )
         .bind(id)
         .bind(tenant)
         .fetch_optional(&self.pool)
         .await?;
         Ok(match row {
-            Some(r) => Some(r.try_get("result")?),
+            Some(r) => r.try_get::<Option<String>, _>("result")?,
             None => None,
         })
     }
@@ -232,31 +232,20 @@ impl JobStore for SqliteStore {
         result: &str,
         progress: &JobProgress,
     ) -> StoreResult<bool> {
-        let now = now_ms();
-        // The state change and the result commit together or not at all.
-        let mut tx = self.pool.begin().await?;
+        // One statement: the state change and the result commit together or not at all.
         let done = sqlx::query(
-            "UPDATE jobs SET status = 'succeeded', progress = ?1, finished_at = ?2, updated_at = ?2,
-                    lease_owner = NULL, lease_expires_at = NULL
-             WHERE id = ?3 AND attempt = ?4 AND status = 'running'",
+            "UPDATE jobs SET status = 'succeeded', progress = ?1, result = ?2, finished_at = ?3,
+                    updated_at = ?3, lease_owner = NULL, lease_expires_at = NULL
+             WHERE id = ?4 AND attempt = ?5 AND status = 'running'",
         )
         .bind(to_json(progress))
-        .bind(now)
+        .bind(result)
+        .bind(now_ms())
         .bind(id)
         .bind(attempt)
-        .execute(&mut *tx)
+        .execute(&self.pool)
         .await?;
-        if done.rows_affected() != 1 {
-            tx.rollback().await?;
-            return Ok(false);
-        }
-        sqlx::query("INSERT OR REPLACE INTO job_results (id, result) VALUES (?, ?)")
-            .bind(id)
-            .bind(result)
-            .execute(&mut *tx)
-            .await?;
-        tx.commit().await?;
-        Ok(true)
+        Ok(done.rows_affected() == 1)
     }
 
     async fn fail(&self, id: &str, attempt: i64, error: &JobError) -> StoreResult<bool> {
@@ -338,26 +327,15 @@ impl JobStore for SqliteStore {
     }
 
     async fn prune(&self, finished_before_ms: i64, batch: i64) -> StoreResult<u64> {
-        let mut tx = self.pool.begin().await?;
-        let ids: Vec<(String,)> = sqlx::query_as(
-            "SELECT id FROM jobs WHERE finished_at < ?1
-               AND status IN ('succeeded', 'failed', 'cancelled') LIMIT ?2",
+        let done = sqlx::query(
+            "DELETE FROM jobs WHERE id IN (
+                 SELECT id FROM jobs WHERE finished_at < ?1
+                   AND status IN ('succeeded', 'failed', 'cancelled') LIMIT ?2)",
         )
         .bind(finished_before_ms)
         .bind(batch)
-        .fetch_all(&mut *tx)
+        .execute(&self.pool)
         .await?;
-        for (id,) in &ids {
-            sqlx::query("DELETE FROM job_results WHERE id = ?")
-                .bind(id)
-                .execute(&mut *tx)
-                .await?;
-            sqlx::query("DELETE FROM jobs WHERE id = ?")
-                .bind(id)
-                .execute(&mut *tx)
-                .await?;
-        }
-        tx.commit().await?;
-        Ok(ids.len() as u64)
+        Ok(done.rows_affected())
     }
 }
