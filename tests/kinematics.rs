@@ -184,7 +184,7 @@ fn decomposition_matches_the_body_sum_at_every_sample() {
         &profile,
         job.sample_rate,
     );
-    assert!(d.samples() % 64 != 0, "{} samples", d.samples());
+    assert!(!d.samples().is_multiple_of(64), "{} samples", d.samples());
     for k in 0..d.samples() {
         let t = k as f64 / job.sample_rate;
         let direct = shaking_wrench(
