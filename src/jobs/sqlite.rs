@@ -6,7 +6,7 @@ use super::model::*;
 use super::row::{
     ClaimRow, JobRow, KeyedRow, lease_expired_error, now_ms, page, record_columns, to_json,
 };
-use super::store::{Counts, JobStore, Page, StoreResult};
+use super::store::{Counts, JobStore, Page, StoreError, StoreResult};
 use async_trait::async_trait;
 use sqlx::Row;
 use sqlx::sqlite::{
@@ -14,6 +14,29 @@ use sqlx::sqlite::{
 };
 use std::str::FromStr;
 use std::time::Duration;
+
+/// zstd level of stored results: a 300 KB result document shrinks about 3×, which cuts
+/// the bytes written under SQLite's write lock (WAL, then checkpoint) by as much.
+const RESULT_ZSTD_LEVEL: i32 = 1;
+const ZSTD_MAGIC: [u8; 4] = [0x28, 0xB5, 0x2F, 0xFD];
+
+/// The stored form of a result: zstd-compressed JSON.
+fn pack_result(json: &str) -> StoreResult<Vec<u8>> {
+    zstd::bulk::compress(json.as_bytes(), RESULT_ZSTD_LEVEL)
+        .map_err(|e| StoreError::Corrupt(format!("compressing the result: {e}")))
+}
+
+/// A stored result back to JSON text: zstd frames, or plain text written before
+/// results were compressed.
+fn unpack_result(bytes: Vec<u8>) -> StoreResult<String> {
+    let text = if bytes.starts_with(&ZSTD_MAGIC) {
+        zstd::decode_all(bytes.as_slice())
+            .map_err(|e| StoreError::Corrupt(format!("stored result: {e}")))?
+    } else {
+        bytes
+    };
+    String::from_utf8(text).map_err(|e| StoreError::Corrupt(format!("stored result: {e}")))
+}
 
 pub struct SqliteStore {
     pool: SqlitePool,
@@ -150,10 +173,11 @@ impl JobStore for SqliteStore {
         .bind(tenant)
         .fetch_optional(&self.pool)
         .await?;
-        Ok(match row {
-            Some(r) => r.try_get::<Option<String>, _>("result")?,
-            None => None,
-        })
+        match row.map(|r| r.try_get::<Option<Vec<u8>>, _>("result")) {
+            Some(Ok(Some(bytes))) => unpack_result(bytes).map(Some),
+            Some(Err(e)) => Err(e.into()),
+            Some(Ok(None)) | None => Ok(None),
+        }
     }
 
     async fn list(&self, q: &ListQuery) -> StoreResult<Page> {
@@ -232,6 +256,10 @@ impl JobStore for SqliteStore {
         result: &str,
         progress: &JobProgress,
     ) -> StoreResult<bool> {
+        let result = result.to_owned();
+        let packed = tokio::task::spawn_blocking(move || pack_result(&result))
+            .await
+            .map_err(|e| StoreError::Corrupt(format!("compressing the result: {e}")))??;
         // One statement: the state change and the result commit together or not at all.
         let done = sqlx::query(
             "UPDATE jobs SET status = 'succeeded', progress = ?1, result = ?2, finished_at = ?3,
@@ -239,7 +267,7 @@ impl JobStore for SqliteStore {
              WHERE id = ?4 AND attempt = ?5 AND status = 'running'",
         )
         .bind(to_json(progress))
-        .bind(result)
+        .bind(packed)
         .bind(now_ms())
         .bind(id)
         .bind(attempt)
@@ -337,5 +365,39 @@ impl JobStore for SqliteStore {
         .execute(&self.pool)
         .await?;
         Ok(done.rows_affected())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn results_round_trip_compressed_and_legacy_text_reads_as_is() {
+        let json = format!(
+            "{{\"x\": [{}]}}",
+            vec!["1.2345678901234567"; 2000].join(", ")
+        );
+        let packed = pack_result(&json).unwrap();
+        assert!(packed.starts_with(&ZSTD_MAGIC));
+        assert!(
+            packed.len() * 3 < json.len(),
+            "{} of {}",
+            packed.len(),
+            json.len()
+        );
+        assert_eq!(unpack_result(packed).unwrap(), json);
+        assert_eq!(unpack_result(json.clone().into_bytes()).unwrap(), json);
+    }
+
+    #[test]
+    fn a_damaged_stored_result_is_a_corrupt_error() {
+        let mut packed = pack_result("{\"a\": 1}").unwrap();
+        packed.truncate(6);
+        assert!(matches!(unpack_result(packed), Err(StoreError::Corrupt(_))));
+        assert!(matches!(
+            unpack_result(vec![b'{', 0xFF, 0xFE]),
+            Err(StoreError::Corrupt(_))
+        ));
     }
 }
