@@ -43,9 +43,13 @@ impl ProfileEvaluation {
         self.rms(&vec![0.0; self.decomposition.counterweights()])
     }
 
-    /// RMS table at masses μ, summed over the samples.
+    /// RMS table at masses μ: from the QR forms in O(J²) when an objective has built
+    /// them, else summed over the samples (the two agree to rounding).
     pub fn rms(&self, masses: &[f64]) -> RmsValues {
-        self.decomposition.rms(masses)
+        match self.forms.get() {
+            Some(forms) => forms.table(masses),
+            None => self.decomposition.rms(masses),
+        }
     }
 }
 

@@ -160,7 +160,7 @@ proptest! {
     fn rms_forms_match_direct_summation(masses in prop::array::uniform4(0.0f64..10.0)) {
         let job = common::preset_job(json!({"kind": "analyze", "speeds": {"vs": {"ramp_s": 0.2}}}));
         let eval = ProfileEvaluation::new(&job, job.vs);
-        let (forms, direct) = (eval.forms().table(&masses), eval.rms(&masses));
+        let (forms, direct) = (eval.forms().table(&masses), eval.decomposition.rms(&masses));
         let d = &eval.decomposition;
         for c in 0..6 {
             let ms: f64 = d.component(&masses, c).iter().map(|x| x * x).sum::<f64>() / d.samples() as f64;

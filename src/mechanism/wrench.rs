@@ -185,20 +185,23 @@ struct BlockCrank {
 }
 
 impl BlockCrank {
-    fn at(profile: &SpeedProfile, sample_rate: f64, first: usize) -> BlockCrank {
-        let mut b = BlockCrank {
+    fn new() -> BlockCrank {
+        BlockCrank {
             cos: [0.0; BLOCK],
             sin: [0.0; BLOCK],
             speed: [0.0; BLOCK],
             accel: [0.0; BLOCK],
-        };
+        }
+    }
+
+    /// The motion at samples `first .. first + BLOCK`.
+    fn fill(&mut self, profile: &SpeedProfile, sample_rate: f64, first: usize) {
         for i in 0..BLOCK {
             let crank = profile.crank_motion((first + i) as f64 / sample_rate);
-            (b.sin[i], b.cos[i]) = crank.angle.sin_cos();
-            b.speed[i] = crank.speed;
-            b.accel[i] = crank.acceleration;
+            (self.sin[i], self.cos[i]) = crank.angle.sin_cos();
+            self.speed[i] = crank.speed;
+            self.accel[i] = crank.acceleration;
         }
-        b
     }
 }
 
@@ -272,9 +275,10 @@ fn fill(
     bodies: &MechanismBodies,
 ) {
     let mut kin = BlockKinematics::new(bodies.linkage);
+    let mut crank = BlockCrank::new();
     for first in (0..samples).step_by(BLOCK) {
         let n = BLOCK.min(samples - first);
-        let crank = BlockCrank::at(profile, sample_rate, first);
+        crank.fill(profile, sample_rate, first);
 
         for m in 0..2 {
             kin.solve(bodies.linkage, &crank, bodies.phases[m]);
