@@ -162,8 +162,12 @@ impl Runtime {
         }
     }
 
+    /// Claims and runs jobs one at a time. Storing a result overlaps the next claim and
+    /// computation (at most one store in flight per worker), so a worker's CPU share is
+    /// not idle while SQLite commits; the loop awaits it before it exits.
     async fn worker_loop(self: Arc<Self>, name: String) {
         let mut shutdown = self.shutdown.subscribe();
+        let mut storing: Option<tokio::task::JoinHandle<()>> = None;
         while !self.is_shutting_down() {
             match self
                 .store
@@ -172,7 +176,11 @@ impl Runtime {
             {
                 Ok(Some(claim)) => {
                     let span = tracing::info_span!("job", id = %claim.id, attempt = claim.attempt, worker = %name);
-                    self.run_claim(claim).instrument(span).await;
+                    let next = self.run_claim(claim).instrument(span).await;
+                    if let Some(previous) = storing.take() {
+                        let _ = previous.await;
+                    }
+                    storing = next;
                 }
                 Ok(None) => {
                     tokio::select! {
@@ -187,9 +195,14 @@ impl Runtime {
                 }
             }
         }
+        if let Some(previous) = storing {
+            let _ = previous.await;
+        }
     }
 
-    async fn run_claim(&self, claim: Claim) {
+    /// Runs one claimed job. A successful result is stored by the returned task, which
+    /// the caller awaits before it stores the next; every other outcome is recorded here.
+    async fn run_claim(self: &Arc<Self>, claim: Claim) -> Option<tokio::task::JoinHandle<()>> {
         let store = &self.store;
         let (id, attempt) = (claim.id.clone(), claim.attempt);
         let started = Instant::now();
@@ -200,7 +213,7 @@ impl Runtime {
                 // Validated when accepted; only a lowered limit can get here. Not retried.
                 self.finish_failed(&id, attempt, "invalid", &e.to_string())
                     .await;
-                return;
+                return None;
             }
         };
         let cancel = Arc::new(AtomicBool::new(false));
@@ -276,7 +289,7 @@ impl Runtime {
             d.1 += elapsed_ms / 1e3;
         }
         if lost {
-            return;
+            return None;
         }
         match outcome {
             Ok(Ok(Ok(result))) => {
@@ -288,16 +301,22 @@ impl Runtime {
                         "done",
                     )
                 };
-                match store.complete(&id, attempt, &result, &progress).await {
-                    Ok(true) => {
-                        tracing::info!(elapsed_ms, "job succeeded");
-                        self.publish(&id, Status::Succeeded, progress);
+                let this = self.clone();
+                let store_result = async move {
+                    match this.store.complete(&id, attempt, &result, &progress).await {
+                        Ok(true) => {
+                            tracing::info!(elapsed_ms, "job succeeded");
+                            this.publish(&id, Status::Succeeded, progress);
+                        }
+                        Ok(false) => {
+                            tracing::warn!("result discarded: the attempt was fenced out")
+                        }
+                        Err(e) => {
+                            tracing::error!(error = %e, "storing the result failed; the lease will expire and the job rerun")
+                        }
                     }
-                    Ok(false) => tracing::warn!("result discarded: the attempt was fenced out"),
-                    Err(e) => {
-                        tracing::error!(error = %e, "storing the result failed; the lease will expire and the job rerun")
-                    }
-                }
+                };
+                return Some(tokio::spawn(store_result.in_current_span()));
             }
             Ok(Ok(Err(e))) => {
                 self.finish_failed(
@@ -359,6 +378,7 @@ impl Runtime {
                 .await;
             }
         }
+        None
     }
 
     /// Deterministic failures are final: rerunning the same document fails the same way.
