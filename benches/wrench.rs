@@ -16,8 +16,13 @@ fn preset() -> dcr::model::Job {
 
 fn wrench(c: &mut Criterion) {
     let job = preset();
+    // The whole precompute of a profile that is optimised over: decomposition and QR forms.
     c.bench_function("wrench_precompute_vs_10k_samples_4_cw", |b| {
-        b.iter(|| black_box(ProfileEvaluation::new(black_box(&job), job.vs)))
+        b.iter(|| {
+            let eval = ProfileEvaluation::new(black_box(&job), job.vs);
+            eval.forms();
+            black_box(eval)
+        })
     });
     c.bench_function("wrench_decomposition_only_vs", |b| {
         b.iter(|| {
@@ -41,9 +46,14 @@ fn wrench(c: &mut Criterion) {
         b.iter(|| black_box(RmsForms::new(&d)))
     });
     let eval = ProfileEvaluation::new(&job, job.vs);
+    eval.forms();
     let masses = [0.5, 1.9, 0.5, 1.9];
-    c.bench_function("rms_table_from_decomposition", |b| {
+    c.bench_function("rms_table_from_forms", |b| {
         b.iter(|| black_box(eval.rms(black_box(&masses))))
+    });
+    // A table of a profile nobody optimises over: summed over the 10 000 samples.
+    c.bench_function("rms_table_direct_summation", |b| {
+        b.iter(|| black_box(d.rms(black_box(&masses))))
     });
 }
 
