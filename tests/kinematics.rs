@@ -3,6 +3,7 @@
 
 mod common;
 
+use dcr::evaluation::ProfileEvaluation;
 use dcr::mechanism::bodies::{body_states, momenta, shaking_wrench};
 use dcr::mechanism::{CrankMotion, Decomposition, FourBarState};
 use dcr::model::{Branch, Link, Linkage};
@@ -177,13 +178,7 @@ fn decomposition_matches_the_body_sum_at_every_sample() {
     }));
     let masses = [1.3, 0.2, 2.2, 0.9];
     let profile = job.vs;
-    let d = Decomposition::compute(
-        &job.mechanism,
-        &job.counterweights,
-        &job.block.cog,
-        &profile,
-        job.sample_rate,
-    );
+    let d = ProfileEvaluation::new(&job, profile).decomposition;
     assert!(!d.samples().is_multiple_of(64), "{} samples", d.samples());
     for k in 0..d.samples() {
         let t = k as f64 / job.sample_rate;

@@ -173,11 +173,8 @@ impl JobStore for SqliteStore {
         .bind(tenant)
         .fetch_optional(&self.pool)
         .await?;
-        match row.map(|r| r.try_get::<Option<Vec<u8>>, _>("result")) {
-            Some(Ok(Some(bytes))) => unpack_result(bytes).map(Some),
-            Some(Err(e)) => Err(e.into()),
-            Some(Ok(None)) | None => Ok(None),
-        }
+        let stored: Option<Vec<u8>> = row.map(|r| r.try_get("result")).transpose()?.flatten();
+        stored.map(unpack_result).transpose()
     }
 
     async fn list(&self, q: &ListQuery) -> StoreResult<Page> {

@@ -146,10 +146,10 @@ impl BlockKinematics {
         }
     }
 
-    /// Adds (or with `ASSIGN`, writes) the engine-frame wrench of `body` at the first
-    /// `n` lanes to the six component series `out`.
+    /// Adds the engine-frame wrench of `body` at the first `n` lanes to the six
+    /// component series `out`.
     #[inline(always)]
-    fn add_body<const ASSIGN: bool>(&self, body: &PlacedBody, n: usize, out: [&mut [f64]; 6]) {
+    fn add_body(&self, body: &PlacedBody, n: usize, out: [&mut [f64]; 6]) {
         let n = n.min(BLOCK);
         let k = FourBarState::index(body.link);
         let (e, u, alpha) = (&self.e[k], &self.u[k], &self.alpha[k]);
@@ -163,14 +163,13 @@ impl BlockKinematics {
             let ay = accel_origin[1][i] + u[0][i] * p.im + u[1][i] * p.re;
             let (fx, fy) = (-m * ax, -m * ay);
             let mz = rx * fy - ry * fx - inertia * alpha[i];
-            let w = |c: usize| map[c][0] * fx + map[c][1] * fy + map[c][2] * mz;
             for (c, o) in [
                 &mut o0[i], &mut o1[i], &mut o2[i], &mut o3[i], &mut o4[i], &mut o5[i],
             ]
             .into_iter()
             .enumerate()
             {
-                *o = if ASSIGN { w(c) } else { *o + w(c) };
+                *o += map[c][0] * fx + map[c][1] * fy + map[c][2] * mz;
             }
         }
     }
@@ -279,18 +278,14 @@ fn fill(
     for first in (0..samples).step_by(BLOCK) {
         let n = BLOCK.min(samples - first);
         crank.fill(profile, sample_rate, first);
-
+        // `data` starts zeroed: F0 sums the links of both mechanisms, each G_j is one body.
         for m in 0..2 {
             kin.solve(bodies.linkage, &crank, bodies.phases[m]);
-            for (b, body) in bodies.links[m].iter().enumerate() {
-                if m == 0 && b == 0 {
-                    kin.add_body::<true>(body, n, block_series(data, samples, 0, first, n));
-                } else {
-                    kin.add_body::<false>(body, n, block_series(data, samples, 0, first, n));
-                }
+            for body in &bodies.links[m] {
+                kin.add_body(body, n, block_series(data, samples, 0, first, n));
             }
             for (basis, body) in &bodies.attached[m] {
-                kin.add_body::<true>(body, n, block_series(data, samples, *basis, first, n));
+                kin.add_body(body, n, block_series(data, samples, *basis, first, n));
             }
         }
     }
