@@ -1,0 +1,219 @@
+//! The golden set: job documents under `tests/golden/jobs/` with the result documents the
+//! service produced for them before the typed-core redesign (`tests/golden/results/`).
+//! Every result of `dcr run` must equal its golden document number for number, with
+//! timing fields left out and renamed fields mapped explicitly ([`RENAMED`]).
+//!
+//! The kernel has an AVX2+FMA build chosen at run time; the golden results come from it.
+//! On a CPU without AVX2 and FMA the last bits differ, and numbers are compared to 1e-12
+//! relative instead.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+/// Fields whose value depends on the wall clock.
+const TIMING: &[&str] = &["elapsed_ms"];
+
+/// Renames since the golden set was recorded: (old path in the golden document, new
+/// path, how the old value maps to the new one).
+const RENAMED: &[(&str, &str, Map)] = &[];
+
+#[derive(Debug, Clone, Copy)]
+#[allow(dead_code)]
+enum Map {
+    Same,
+    /// Multiplied by this factor (a unit change).
+    Scale(f64),
+}
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+fn dcr_run(path: &Path) -> Value {
+    let out = Command::new(env!("CARGO_BIN_EXE_dcr"))
+        .arg("run")
+        .arg(path)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .output()
+        .expect("dcr run starts");
+    assert!(
+        out.status.success(),
+        "dcr run {} failed: {}",
+        path.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("dcr run prints JSON")
+}
+
+fn strip_timing(v: &mut Value) {
+    match v {
+        Value::Object(map) => {
+            for key in TIMING {
+                map.remove(*key);
+            }
+            map.values_mut().for_each(strip_timing);
+        }
+        Value::Array(items) => items.iter_mut().for_each(strip_timing),
+        _ => {}
+    }
+}
+
+/// Moves every renamed field of the golden document to its new path, with its value mapped.
+fn apply_renames(golden: &mut Value) {
+    for (old, new, map) in RENAMED {
+        for (old_path, new_path) in expand(golden, old, new) {
+            let Some(value) = take(golden, &old_path) else {
+                continue;
+            };
+            let value = match (map, value) {
+                (Map::Scale(k), Value::Number(n)) => {
+                    serde_json::json!(n.as_f64().expect("a number") * k)
+                }
+                (_, v) => v,
+            };
+            put(golden, &new_path, value);
+        }
+    }
+}
+
+/// Concrete (old, new) pointer pairs for a pattern whose `*` matches every array index or
+/// object key present in `doc`.
+fn expand(doc: &Value, old: &str, new: &str) -> Vec<(String, String)> {
+    let Some(star) = old.find("/*") else {
+        return vec![(old.into(), new.into())];
+    };
+    let (head, tail) = (&old[..star], &old[star + 2..]);
+    let new_star = new.find("/*").expect("renames keep their wildcards");
+    let (new_head, new_tail) = (&new[..new_star], &new[new_star + 2..]);
+    let keys: Vec<String> = match doc.pointer(head) {
+        Some(Value::Array(a)) => (0..a.len()).map(|i| i.to_string()).collect(),
+        Some(Value::Object(m)) => m.keys().cloned().collect(),
+        _ => Vec::new(),
+    };
+    keys.iter()
+        .flat_map(|k| {
+            expand(
+                doc,
+                &format!("{head}/{k}{tail}"),
+                &format!("{new_head}/{k}{new_tail}"),
+            )
+        })
+        .collect()
+}
+
+fn take(doc: &mut Value, pointer: &str) -> Option<Value> {
+    let (parent, key) = pointer.rsplit_once('/')?;
+    doc.pointer_mut(parent)?.as_object_mut()?.remove(key)
+}
+
+fn put(doc: &mut Value, pointer: &str, value: Value) {
+    let (parent, key) = pointer.rsplit_once('/').expect("a pointer");
+    doc.pointer_mut(parent)
+        .and_then(Value::as_object_mut)
+        .expect("the new field's parent exists")
+        .insert(key.to_string(), value);
+}
+
+fn exact_kernel() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The first difference between two documents, as (pointer, expected, actual).
+fn first_difference(expected: &Value, actual: &Value, at: &str, exact: bool) -> Option<String> {
+    match (expected, actual) {
+        (Value::Object(a), Value::Object(b)) => {
+            for key in a.keys().chain(b.keys()) {
+                let (x, y) = (a.get(key), b.get(key));
+                let here = format!("{at}/{key}");
+                match (x, y) {
+                    (Some(x), Some(y)) => {
+                        if let Some(d) = first_difference(x, y, &here, exact) {
+                            return Some(d);
+                        }
+                    }
+                    (Some(_), None) => return Some(format!("{here}: missing in the new result")),
+                    (None, Some(_)) => {
+                        return Some(format!("{here}: not in the golden result (a new field?)"));
+                    }
+                    (None, None) => unreachable!(),
+                }
+            }
+            None
+        }
+        (Value::Array(a), Value::Array(b)) => {
+            if a.len() != b.len() {
+                return Some(format!("{at}: {} items, golden {}", b.len(), a.len()));
+            }
+            a.iter()
+                .zip(b)
+                .enumerate()
+                .find_map(|(i, (x, y))| first_difference(x, y, &format!("{at}/{i}"), exact))
+        }
+        (Value::Number(x), Value::Number(y)) if !exact => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            let scale = x.abs().max(y.abs()).max(f64::MIN_POSITIVE);
+            ((x - y).abs() > 1e-12 * scale).then(|| format!("{at}: {y}, golden {x}"))
+        }
+        (x, y) => (x != y).then(|| format!("{at}: {y}, golden {x}")),
+    }
+}
+
+#[test]
+fn every_golden_job_reproduces_its_result() {
+    let dir = golden_dir();
+    let mut jobs: Vec<PathBuf> = std::fs::read_dir(dir.join("jobs"))
+        .expect("tests/golden/jobs")
+        .map(|e| e.expect("a directory entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    jobs.sort();
+    assert!(jobs.len() >= 10, "the golden set has {} jobs", jobs.len());
+    let exact = exact_kernel();
+    let mut failures = Vec::new();
+    for job in &jobs {
+        let name = job.file_name().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(dir.join("results").join(&name))
+            .unwrap_or_else(|e| panic!("golden result of {name}: {e}"));
+        let mut golden: Value = serde_json::from_str(&text).expect("golden results are JSON");
+        let mut actual = dcr_run(job);
+        strip_timing(&mut golden);
+        strip_timing(&mut actual);
+        apply_renames(&mut golden);
+        if let Some(d) = first_difference(&golden, &actual, "", exact) {
+            failures.push(format!("{name}: {d}"));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} golden jobs differ:\n{}",
+        failures.len(),
+        jobs.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn the_comparison_catches_a_changed_number_and_a_missing_field() {
+    let golden = serde_json::json!({"a": {"b": [1.0, 2.0]}, "c": 3});
+    let changed = serde_json::json!({"a": {"b": [1.0, 2.000000001]}, "c": 3});
+    let missing = serde_json::json!({"a": {"b": [1.0, 2.0]}});
+    assert!(first_difference(&golden, &golden, "", true).is_none());
+    assert_eq!(
+        first_difference(&golden, &changed, "", false).as_deref(),
+        Some("/a/b/1: 2.000000001, golden 2")
+    );
+    assert!(
+        first_difference(&golden, &missing, "", true)
+            .unwrap()
+            .contains("/c: missing")
+    );
+}
