@@ -6,8 +6,9 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use dcr::balancing::ablation::ResimulatedRms;
 use dcr::balancing::{Bounds, Control, Objective, solve};
-use dcr::evaluation::ProfileEvaluation;
-use dcr::model::Limits;
+use dcr::domain::Limits;
+use dcr::kinds::accept_text;
+use dcr::mechanism::ProfileEvaluation;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -30,8 +31,8 @@ fn end_to_end(c: &mut Criterion) {
     ] {
         c.bench_function(name, |b| {
             b.iter(|| {
-                let job = dcr::document::parse_job(black_box(&text), &Limits::default()).unwrap();
-                let doc = dcr::run::run(&job, &Control::default()).unwrap();
+                let job = accept_text(black_box(&text), &Limits::default()).unwrap();
+                let doc = job.run(&Control::default()).unwrap();
                 black_box(serde_json::to_string(&doc).unwrap())
             })
         });
@@ -39,7 +40,8 @@ fn end_to_end(c: &mut Criterion) {
 }
 
 fn ablation(c: &mut Criterion) {
-    let job = dcr::document::parse_job(r#"{"preset": "paper"}"#, &Limits::default()).unwrap();
+    let accepted = accept_text(r#"{"preset": "paper"}"#, &Limits::default()).unwrap();
+    let (job, settings) = (&accepted.validated.job, &accepted.validated.balance);
     let bounds = Bounds {
         lower: vec![0.01; 4],
         upper: vec![10.0; 4],
@@ -51,26 +53,37 @@ fn ablation(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(20));
     group.bench_function("precomputed_forms", |b| {
         b.iter(|| {
-            let eval = ProfileEvaluation::new(&job, job.vs);
-            let objective = Objective::new(&eval, &job.balance);
+            let eval = ProfileEvaluation::new(job, job.vs);
+            let objective = Objective::new(&eval, &settings.objective);
             black_box(
                 solve(
                     &objective,
                     &bounds,
                     &initial,
-                    &job.balance,
+                    settings.solver,
+                    &settings.budget,
                     &Control::default(),
                 )
                 .unwrap(),
             )
         })
     });
-    let eval = ProfileEvaluation::new(&job, job.vs);
-    let objective = Objective::new(&eval, &job.balance);
-    let slow = ResimulatedRms::new(&job, job.vs, &objective, 1.0);
+    let eval = ProfileEvaluation::new(job, job.vs);
+    let objective = Objective::new(&eval, &settings.objective);
+    let slow = ResimulatedRms::new(job, job.vs, &objective, settings.objective.normalize);
     group.bench_function("resimulated_per_evaluation", |b| {
         b.iter(|| {
-            black_box(solve(&slow, &bounds, &initial, &job.balance, &Control::default()).unwrap())
+            black_box(
+                solve(
+                    &slow,
+                    &bounds,
+                    &initial,
+                    settings.solver,
+                    &settings.budget,
+                    &Control::default(),
+                )
+                .unwrap(),
+            )
         })
     });
     group.finish();

@@ -1,17 +1,18 @@
 //! Issue 2 speed targets: wrench precompute ≤ 5 ms, RMS table ≤ 50 µs.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use dcr::evaluation::ProfileEvaluation;
-use dcr::mechanism::{Decomposition, RmsForms};
-use dcr::model::Limits;
+use dcr::domain::Limits;
+use dcr::mechanism::{Decomposition, ProfileEvaluation, RmsForms};
 use std::hint::black_box;
 
-fn preset() -> dcr::model::Job {
-    dcr::document::parse_job(
+fn preset() -> dcr::domain::Job {
+    dcr::kinds::accept_text(
         r#"{"preset": "paper", "kind": "analyze"}"#,
         &Limits::default(),
     )
     .unwrap()
+    .validated
+    .job
 }
 
 fn wrench(c: &mut Criterion) {

@@ -1,8 +1,8 @@
 //! The `dcr` command line: `run` a job document, print a `preset`.
 
-use crate::document;
-use crate::model::{Limits, ValidationError};
-use crate::presets;
+use crate::domain::Limits;
+use crate::input::{ValidationError, presets};
+use crate::kinds::{self, Failure};
 use clap::{Parser, Subcommand};
 use std::io::Read;
 use std::path::PathBuf;
@@ -37,7 +37,7 @@ pub enum Command {
         name: String,
     },
     /// Serve the HTTP API with its durable job queue and workers.
-    Serve(Box<crate::config::ServeConfig>),
+    Serve(Box<crate::service::config::ServeConfig>),
     /// Print the OpenAPI document (the committed copy is `openapi/openapi.json`).
     Openapi,
 }
@@ -57,7 +57,7 @@ pub enum CliError {
     #[error("cannot write the result: {0}")]
     Write(#[from] serde_json::Error),
     #[error("{0}")]
-    Run(#[from] crate::run::RunError),
+    Run(#[from] Failure),
 }
 
 impl CliError {
@@ -94,11 +94,11 @@ pub fn execute(command: &Command) -> Result<String, CliError> {
     match command {
         Command::Run { job, pretty } => {
             let text = read_input(job)?;
-            let job = document::parse_job(&text, &Limits::default())?;
-            let span = tracing::info_span!("run", kind = ?job.kind);
+            let job = kinds::accept_text(&text, &Limits::default())?;
+            let span = tracing::info_span!("run", kind = job.kind().as_str());
             let _guard = span.enter();
             let started = std::time::Instant::now();
-            let result = crate::run::run(&job, &crate::balancing::Control::default())?;
+            let result = job.run(&crate::pipeline::Control::default())?;
             tracing::info!(
                 elapsed_ms = started.elapsed().as_secs_f64() * 1e3,
                 "job finished"
@@ -114,6 +114,8 @@ pub fn execute(command: &Command) -> Result<String, CliError> {
             .map(|p| p.trim_end().to_string())
             .ok_or_else(|| CliError::UnknownPreset(name.clone())),
         Command::Serve(_) => unreachable!("`serve` runs in main on the async runtime"),
-        Command::Openapi => Ok(crate::http::openapi::document_text().trim_end().to_string()),
+        Command::Openapi => Ok(crate::service::http::openapi::document_text()
+            .trim_end()
+            .to_string()),
     }
 }

@@ -5,9 +5,9 @@ use std::io::Write;
 fn main() {
     let cli = Cli::parse();
     if let Command::Serve(config) = cli.command {
-        dcr::telemetry::init(cli.log_json, "info");
+        dcr::service::telemetry::init(cli.log_json, "info");
         let runtime = tokio::runtime::Runtime::new().expect("the async runtime starts");
-        if let Err(e) = runtime.block_on(dcr::server::serve(*config)) {
+        if let Err(e) = runtime.block_on(dcr::service::server::serve(*config)) {
             tracing::error!(error = format!("{e:#}"), "dcr serve failed");
             eprintln!("error: {e:#}");
             std::process::exit(1);
@@ -15,7 +15,7 @@ fn main() {
         return;
     }
     // One-shot commands keep stderr for errors; `RUST_LOG=info` shows timings.
-    dcr::telemetry::init(cli.log_json, "warn");
+    dcr::service::telemetry::init(cli.log_json, "warn");
     match execute(&cli.command) {
         Ok(out) => {
             let mut stdout = std::io::stdout().lock();

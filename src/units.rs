@@ -18,6 +18,10 @@ pub fn rpm_to_rad_s(rpm: f64) -> f64 {
     rpm * 2.0 * PI / 60.0
 }
 
+pub fn rad_s_to_rpm(omega: f64) -> f64 {
+    omega * 60.0 / (2.0 * PI)
+}
+
 /// (sin, cos) of an angle in degrees, exact at multiples of 90° so that a layout
 /// rotated by 180° or a mount turned by 90° produces exact zeros, not 1e-16 noise.
 pub fn sin_cos_deg(deg: f64) -> (f64, f64) {

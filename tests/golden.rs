@@ -1,7 +1,8 @@
 //! The golden set: job documents under `tests/golden/jobs/` with the result documents the
 //! service produced for them before the typed-core redesign (`tests/golden/results/`).
 //! Every result of `dcr run` must equal its golden document number for number, with
-//! timing fields left out and renamed fields mapped explicitly ([`RENAMED`]).
+//! timing fields left out, renamed fields mapped explicitly ([`RENAMED`]), and the few
+//! numbers whose last bits moved listed with their reason ([`RECOMPUTED`]).
 //!
 //! The kernel has an AVX2+FMA build chosen at run time; the golden results come from it.
 //! On a CPU without AVX2 and FMA the last bits differ, and numbers are compared to 1e-12
@@ -14,16 +15,83 @@ use std::process::{Command, Stdio};
 /// Fields whose value depends on the wall clock.
 const TIMING: &[&str] = &["elapsed_ms"];
 
-/// Renames since the golden set was recorded: (old path in the golden document, new
-/// path, how the old value maps to the new one).
-const RENAMED: &[(&str, &str, Map)] = &[];
+/// Renames since the golden set was recorded: (old path in the golden document, `*`
+/// for any index or key; new path; how the old value maps to the new one).
+const RENAMED: &[(&str, &str, Map)] = &[
+    // Units in the names, and the moment reference in N·mm like every other moment.
+    (
+        "/balance/objective/force_reference",
+        "/balance/objective/force_reference_n",
+        Map::Same,
+    ),
+    (
+        "/balance/objective/moment_reference",
+        "/balance/objective/moment_reference_nmm",
+        Map::MomentReference,
+    ),
+    (
+        "/comparison/balance/*/objective/force_reference",
+        "/comparison/balance/*/objective/force_reference_n",
+        Map::Same,
+    ),
+    (
+        "/comparison/balance/*/objective/moment_reference",
+        "/comparison/balance/*/objective/moment_reference_nmm",
+        Map::MomentReference,
+    ),
+    // Terminations as a closed set instead of free text.
+    (
+        "/balance/solver/termination",
+        "/balance/solver/termination",
+        Map::Termination,
+    ),
+    (
+        "/comparison/balance/*/solver/termination",
+        "/comparison/balance/*/solver/termination",
+        Map::Termination,
+    ),
+    // The start as a plain enum; its settle time was and is `settle_s` beside it.
+    ("/verification/start", "/verification/start", Map::StartKind),
+];
 
 #[derive(Debug, Clone, Copy)]
-#[allow(dead_code)]
 enum Map {
     Same,
-    /// Multiplied by this factor (a unit change).
-    Scale(f64),
+    /// T_ref was in the objective's moment unit: N·m when normalised by the unbalanced
+    /// moment, N·mm (the value 1) without normalisation. Now always N·mm.
+    MomentReference,
+    /// "converged (no improvement for 50 iterations)" → "no_improvement", "all
+    /// counterweights fixed (min_kg = max_kg)" → "all_fixed", the rest unchanged.
+    Termination,
+    /// `{"rest": {"settle_s": s}}` → "rest"; "periodic_steady_state" unchanged.
+    StartKind,
+}
+
+/// Numbers computed by the same formulas whose conversion moved out of the kernels, so
+/// that their last bits differ: (path pattern, tolerance, reason).
+const RECOMPUTED: &[(&str, Tolerance, &str)] = &[
+    (
+        "/critical_speeds/crossings/*/rpm",
+        Tolerance::Relative(1e-13),
+        "the kernel works in rad/s; the report converts to rpm (was 60·f/k in the kernel)",
+    ),
+    (
+        "/critical_speeds/safe_bands_rpm/*/*",
+        Tolerance::Relative(1e-13),
+        "as the crossings; band edges at the ends of the range are the document's values",
+    ),
+    (
+        "/response/reduction_pct/*/*/*",
+        Tolerance::Absolute(1e-10),
+        "one reduction formula, (u − b)/u·100 as Table 4's, instead of 100·(1 − b/u)",
+    ),
+];
+
+#[derive(Debug, Clone, Copy)]
+enum Tolerance {
+    Relative(f64),
+    /// In the value's unit (percentage points here).
+    Absolute(f64),
 }
 
 fn golden_dir() -> PathBuf {
@@ -67,10 +135,26 @@ fn apply_renames(golden: &mut Value) {
             let Some(value) = take(golden, &old_path) else {
                 continue;
             };
+            let parent = &old_path[..old_path.rfind('/').expect("a pointer")];
+            let normalize = golden
+                .pointer(&format!("{parent}/normalize"))
+                .and_then(Value::as_str)
+                .map(str::to_string);
             let value = match (map, value) {
-                (Map::Scale(k), Value::Number(n)) => {
-                    serde_json::json!(n.as_f64().expect("a number") * k)
+                (Map::MomentReference, Value::Number(n))
+                    if normalize.as_deref() == Some("unbalanced") =>
+                {
+                    serde_json::json!(n.as_f64().expect("a number") * 1e3)
                 }
+                (Map::Termination, Value::String(t)) => Value::String(
+                    match t.as_str() {
+                        "converged (no improvement for 50 iterations)" => "no_improvement",
+                        "all counterweights fixed (min_kg = max_kg)" => "all_fixed",
+                        other => other,
+                    }
+                    .into(),
+                ),
+                (Map::StartKind, Value::Object(o)) if o.contains_key("rest") => "rest".into(),
                 (_, v) => v,
             };
             put(golden, &new_path, value);
@@ -116,6 +200,20 @@ fn put(doc: &mut Value, pointer: &str, value: Value) {
         .insert(key.to_string(), value);
 }
 
+/// Whether a concrete pointer matches a pattern whose `*` matches one segment.
+fn matches(pattern: &str, pointer: &str) -> bool {
+    let (p, q): (Vec<&str>, Vec<&str>) =
+        (pattern.split('/').collect(), pointer.split('/').collect());
+    p.len() == q.len() && p.iter().zip(&q).all(|(a, b)| *a == "*" || a == b)
+}
+
+fn tolerance_at(pointer: &str) -> Option<Tolerance> {
+    RECOMPUTED
+        .iter()
+        .find(|(pattern, _, _)| matches(pattern, pointer))
+        .map(|(_, t, _)| *t)
+}
+
 fn exact_kernel() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
@@ -158,10 +256,15 @@ fn first_difference(expected: &Value, actual: &Value, at: &str, exact: bool) -> 
                 .enumerate()
                 .find_map(|(i, (x, y))| first_difference(x, y, &format!("{at}/{i}"), exact))
         }
-        (Value::Number(x), Value::Number(y)) if !exact => {
+        (Value::Number(x), Value::Number(y)) if !exact || tolerance_at(at).is_some() => {
             let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
             let scale = x.abs().max(y.abs()).max(f64::MIN_POSITIVE);
-            ((x - y).abs() > 1e-12 * scale).then(|| format!("{at}: {y}, golden {x}"))
+            let close = match tolerance_at(at) {
+                Some(Tolerance::Absolute(t)) => (x - y).abs() <= t,
+                Some(Tolerance::Relative(t)) => (x - y).abs() <= t * scale,
+                None => (x - y).abs() <= 1e-12 * scale,
+            };
+            (!close).then(|| format!("{at}: {y}, golden {x}"))
         }
         (x, y) => (x != y).then(|| format!("{at}: {y}, golden {x}")),
     }
@@ -199,6 +302,24 @@ fn every_golden_job_reproduces_its_result() {
         jobs.len(),
         failures.join("\n")
     );
+}
+
+#[test]
+fn the_recomputed_list_reaches_only_what_it_names() {
+    assert!(matches(
+        "/critical_speeds/crossings/*/rpm",
+        "/critical_speeds/crossings/3/rpm"
+    ));
+    assert!(!matches(
+        "/critical_speeds/crossings/*/rpm",
+        "/critical_speeds/crossings/3/order"
+    ));
+    assert!(tolerance_at("/response/reduction_pct/balanced/velocity/x").is_some());
+    assert!(tolerance_at("/response/balanced/rms_mm_s/x").is_none());
+    // Outside the list numbers must be equal, and a recomputed one may not drift far.
+    let golden = serde_json::json!({"critical_speeds": {"crossings": [{"rpm": 374.0}]}});
+    let drifted = serde_json::json!({"critical_speeds": {"crossings": [{"rpm": 374.001}]}});
+    assert!(first_difference(&golden, &drifted, "", true).is_some());
 }
 
 #[test]

@@ -3,10 +3,10 @@
 //! paper would. Same value as [`Objective`] with `metric: rms` (to rounding), hundreds of
 //! times the cost; used by the benchmarks and tests only.
 
-use super::objective::Objective;
+use super::objective::{Objective, group_scales};
 use super::solvers::Cost;
+use crate::domain::{Counterweight, Job, Mechanism, Normalize, SpeedProfile};
 use crate::mechanism::Decomposition;
-use crate::model::{Counterweight, Mechanism, SpeedProfile};
 use nalgebra::Vector3;
 
 pub struct ResimulatedRms {
@@ -21,12 +21,13 @@ pub struct ResimulatedRms {
 }
 
 impl ResimulatedRms {
-    /// Mirrors `objective`, which must use `metric: rms`, on the job's mechanism.
+    /// Mirrors `objective`, which must use `metric: rms` and `normalize`, on the job's
+    /// mechanism.
     pub fn new(
-        job: &crate::model::Job,
+        job: &Job,
         profile: SpeedProfile,
         objective: &Objective,
-        moment_unit: f64,
+        normalize: Normalize,
     ) -> Self {
         ResimulatedRms {
             mechanism: job.mechanism.clone(),
@@ -35,7 +36,7 @@ impl ResimulatedRms {
             profile,
             sample_rate: job.sample_rate,
             weights: [objective.groups[0].weight, objective.groups[1].weight],
-            moment_unit,
+            moment_unit: group_scales(normalize)[1],
         }
     }
 }

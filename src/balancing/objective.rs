@@ -11,9 +11,12 @@
 //! 1/N and summed; for `peak` the same unscaled blocks aggregated by the maximum. The
 //! solvers and the certified optimum evaluate this one representation.
 
-use crate::evaluation::ProfileEvaluation;
-use crate::model::{BalanceSettings, MetricDto, NormalizeDto};
-use crate::units::NMM_PER_NM;
+use crate::domain::{Metric, Normalize, ObjectiveSettings};
+use crate::mechanism::ProfileEvaluation;
+
+/// F_ref (N) and T_ref (N·m) of `normalize: none`: the paper's units, 1 N and 1 N·mm, so
+/// that the objective adds newtons to newton-millimetres as eq. (30) does.
+pub const PAPER_REFERENCES: [f64; 2] = [1.0, 1e-3];
 
 /// How a group's block norms combine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -84,32 +87,33 @@ impl Group {
 /// The objective over one evaluation profile, ready to evaluate.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Objective {
-    pub metric: MetricDto,
-    /// [force, moment]; the moment group is in N·mm when `normalize` is `none`.
+    pub metric: Metric,
+    /// [force, moment]. Without normalisation the groups are scaled to the paper's units
+    /// (moments in N·mm); normalised by the unbalanced values they are in N and N·m.
     pub groups: [Group; 2],
-    /// F_ref and T_ref the weights were divided by (1 without normalisation).
+    /// F_ref (N) and T_ref (N·m) the terms are divided by.
     pub references: [f64; 2],
 }
 
 impl Objective {
-    pub fn new(eval: &ProfileEvaluation, settings: &BalanceSettings) -> Objective {
-        let moment_unit = match settings.normalize {
-            NormalizeDto::Unbalanced => 1.0,
-            NormalizeDto::None => NMM_PER_NM,
-        };
+    pub fn new(eval: &ProfileEvaluation, settings: &ObjectiveSettings) -> Objective {
+        let scales = group_scales(settings.normalize);
         let mut groups = [0usize, 3].map(|first| {
-            let scale = if first == 0 { 1.0 } else { moment_unit };
+            let scale = if first == 0 { scales[0] } else { scales[1] };
             build_group(eval, settings.metric, first, scale)
         });
         let zero = vec![0.0; eval.forms().counterweights()];
-        let mut references = [1.0, 1.0];
+        let mut references = match settings.normalize {
+            Normalize::Unbalanced => [1.0, 1.0],
+            Normalize::None => PAPER_REFERENCES,
+        };
         for (g, sigma) in groups
             .iter_mut()
             .zip([settings.force_weight, settings.moment_weight])
         {
             g.weight = sigma;
         }
-        if settings.normalize == NormalizeDto::Unbalanced {
+        if settings.normalize == Normalize::Unbalanced {
             for (g, reference) in groups.iter_mut().zip(references.iter_mut()) {
                 // A mechanism with no unbalanced force (or moment) has nothing to
                 // normalise by: that term is then taken in its own unit.
@@ -161,16 +165,25 @@ impl Objective {
         out
     }
 
-    /// [F̄, T̄] at μ (N and N·m, or N·mm without normalisation).
+    /// [F̄, T̄] at μ in the groups' units (N and N·m, or N·mm without normalisation).
     pub fn terms(&self, masses: &[f64]) -> [f64; 2] {
         [self.groups[0].metric(masses), self.groups[1].metric(masses)]
     }
 }
 
-fn build_group(eval: &ProfileEvaluation, metric: MetricDto, first: usize, scale: f64) -> Group {
+/// The factors the force and moment groups are scaled by from N and N·m: to the paper's
+/// units without normalisation, none otherwise (the reference divides the weight).
+pub fn group_scales(normalize: Normalize) -> [f64; 2] {
+    match normalize {
+        Normalize::Unbalanced => [1.0, 1.0],
+        Normalize::None => PAPER_REFERENCES.map(|r| 1.0 / r),
+    }
+}
+
+fn build_group(eval: &ProfileEvaluation, metric: Metric, first: usize, scale: f64) -> Group {
     let bases = eval.forms().counterweights() + 1;
     match metric {
-        MetricDto::Rms => {
+        Metric::Rms => {
             let rows: Vec<_> = (first..first + 3).map(|c| eval.forms().factor(c)).collect();
             let dim: usize = rows.iter().map(|r| r.nrows()).sum();
             let s = scale / (eval.forms().samples().max(1) as f64).sqrt();
@@ -188,11 +201,11 @@ fn build_group(eval: &ProfileEvaluation, metric: MetricDto, first: usize, scale:
                 blocks,
             }
         }
-        MetricDto::Mean | MetricDto::Peak => {
+        Metric::Mean | Metric::Peak => {
             let d = &eval.decomposition;
             let n = d.samples();
             let s = match metric {
-                MetricDto::Mean => scale / n.max(1) as f64,
+                Metric::Mean => scale / n.max(1) as f64,
                 _ => scale,
             };
             let mut blocks = Vec::with_capacity(n * 3 * bases);
@@ -203,7 +216,7 @@ fn build_group(eval: &ProfileEvaluation, metric: MetricDto, first: usize, scale:
             }
             Group {
                 weight: 1.0,
-                aggregate: if metric == MetricDto::Mean {
+                aggregate: if metric == Metric::Mean {
                     Aggregate::Sum
                 } else {
                     Aggregate::Max

@@ -15,26 +15,28 @@
 //! Counterweights with min = max are fixed and never shown to a solver. Costs are
 //! finite by construction (bounded masses, finite precomputed forms); a non-finite value
 //! would still be replaced by a large finite one, as argmin cannot cope with it.
-//! An observer records progress each iteration, reports it through a callback and
-//! stops the run when the cancellation flag is raised.
+//! An observer records progress each iteration and reports it through a callback; the
+//! runs end through argmin's own termination ([`Stoppable`]): cancellation and the
+//! swarm's no-improvement test are termination criteria, not observer errors.
 
 use super::certify::Bounds;
 use super::objective::Objective;
 
-use crate::model::{BalanceSettings, SolverDto};
+use crate::domain::{Solver, SolverBudget, Termination};
 use argmin::core::observers::{Observe, ObserverMode};
-use argmin::core::{CostFunction, Error, Executor, KV, State, TerminationReason};
+use argmin::core::{
+    CostFunction, Error, Executor, KV, Problem, State, TerminationReason, TerminationStatus,
+};
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::{Particle, ParticleSwarm};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::Serialize;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// A snapshot of a running optimisation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Progress {
     pub iteration: u64,
     pub max_iters: u64,
@@ -58,29 +60,30 @@ impl Control {
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct HistoryPoint {
     pub iteration: u64,
     pub objective: f64,
 }
 
-/// What the solver did (the `balance.solver` of the result document).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// What the solver did (reported as `balance.solver`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct SolverReport {
-    pub method: &'static str,
+    pub method: Solver,
     pub iterations: u64,
     pub evaluations: u64,
-    pub termination: String,
+    pub termination: Termination,
+    /// The particle swarm's seed.
     pub seed: Option<u64>,
     pub restarts: u32,
     /// Of `iterations`, those of the Nelder–Mead polish after a particle swarm.
     pub polish_iterations: u64,
-    pub elapsed_ms: f64,
+    /// Wall-clock time of the whole solve.
+    pub elapsed: std::time::Duration,
     /// Best objective at the iterations where it improved, thinned to ≤ 500 points.
     pub history: Vec<HistoryPoint>,
-    #[serde(skip)]
+    /// The best point found and its value.
     pub masses: Vec<f64>,
-    #[serde(skip)]
     pub objective: f64,
 }
 
@@ -239,7 +242,7 @@ impl Reduced<'_> {
     fn cost_of(&self, x: &[f64]) -> f64 {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         // A stack buffer: this runs for every evaluation, an allocation would dominate.
-        let mut buffer = [0.0; crate::model::MAX_COUNTERWEIGHTS];
+        let mut buffer = [0.0; crate::domain::MAX_COUNTERWEIGHTS];
         let masses = &mut buffer[..self.mapping.template.len()];
         self.mapping.fill_masses(x, masses);
         let v = self.objective.value(masses);
@@ -262,25 +265,13 @@ struct Tracker {
     iteration: u64,
     best: f64,
     best_masses: Vec<f64>,
-    last_improvement: u64,
     history: Vec<HistoryPoint>,
-    cancelled: bool,
-    stalled: bool,
 }
 
 impl Tracker {
-    fn record(
-        &mut self,
-        iteration: u64,
-        value: f64,
-        masses: impl FnOnce() -> Vec<f64>,
-        tolerance: f64,
-    ) {
+    fn record(&mut self, iteration: u64, value: f64, masses: impl FnOnce() -> Vec<f64>) {
         self.iteration = iteration;
         if value < self.best {
-            if self.best - value > tolerance * value.abs() {
-                self.last_improvement = iteration;
-            }
             self.best = value;
             self.best_masses = masses();
             self.history.push(HistoryPoint {
@@ -303,8 +294,6 @@ struct Watcher {
     mapping: Mapping,
     evaluations: Arc<AtomicU64>,
     max_iters: u64,
-    tolerance: f64,
-    stall_stops: bool,
 }
 
 /// The solver-space point inside a state's best parameter.
@@ -329,12 +318,9 @@ impl<P: SolverPoint, I: State<Param = P, Float = f64>> Observe<I> for Watcher {
         let mut t = self.tracker.lock().expect("tracker lock");
         let iteration = t.base_iteration + state.get_iter() + 1;
         if let Some(x) = state.get_best_param() {
-            t.record(
-                iteration,
-                state.get_best_cost(),
-                || self.mapping.masses(x.point()),
-                self.tolerance,
-            );
+            t.record(iteration, state.get_best_cost(), || {
+                self.mapping.masses(x.point())
+            });
         }
         if let Some(report) = &self.control.progress {
             report(&Progress {
@@ -345,42 +331,97 @@ impl<P: SolverPoint, I: State<Param = P, Float = f64>> Observe<I> for Watcher {
                 best_masses: t.best_masses.clone(),
             });
         }
-        if self.control.is_cancelled() {
-            t.cancelled = true;
-            return Err(argmin::core::ArgminError::InvalidParameter {
-                text: "cancelled".into(),
-            }
-            .into());
-        }
-        if self.stall_stops && self.tolerance > 0.0 && iteration - t.last_improvement >= STALL_ITERS
-        {
-            t.stalled = true;
-            return Err(argmin::core::ArgminError::InvalidParameter {
-                text: "stalled".into(),
-            }
-            .into());
-        }
         Ok(())
     }
 }
 
-fn termination_text(reason: Option<&TerminationReason>) -> String {
-    match reason {
-        Some(TerminationReason::SolverConverged) => "converged".into(),
-        Some(TerminationReason::MaxItersReached) => "max_iters".into(),
-        Some(TerminationReason::Timeout) => "timeout".into(),
-        Some(TerminationReason::Interrupt) => "interrupted".into(),
-        Some(other) => other.text().to_string(),
-        None => "unknown".into(),
+/// Why a [`Stoppable`] run ended early, as argmin's `SolverExit` reason.
+const CANCELLED: &str = "cancelled";
+const NO_IMPROVEMENT: &str = "no improvement";
+
+/// The swarm's convergence test: no relative improvement of the best value by
+/// `tolerance` for [`STALL_ITERS`] iterations (off with `tolerance: 0`).
+struct StallTest {
+    tolerance: f64,
+    best: f64,
+    last_improvement: u64,
+}
+
+impl StallTest {
+    fn stalled(&mut self, iteration: u64, value: f64) -> bool {
+        if value < self.best {
+            if self.best - value > self.tolerance * value.abs() {
+                self.last_improvement = iteration;
+            }
+            self.best = value;
+        }
+        self.tolerance > 0.0 && iteration - self.last_improvement >= STALL_ITERS
     }
 }
 
-/// Minimises `objective` over `bounds` from `initial` with the job's solver.
+/// An argmin solver that also terminates when the job is cancelled, or when its
+/// [`StallTest`] says it stopped improving; it delegates everything else.
+struct Stoppable<S> {
+    inner: S,
+    cancel: Arc<AtomicBool>,
+    stall: Option<StallTest>,
+}
+
+impl<O, I: State<Float = f64>, S: argmin::core::Solver<O, I>> argmin::core::Solver<O, I>
+    for Stoppable<S>
+{
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    fn init(&mut self, problem: &mut Problem<O>, state: I) -> Result<(I, Option<KV>), Error> {
+        self.inner.init(problem, state)
+    }
+
+    fn next_iter(&mut self, problem: &mut Problem<O>, state: I) -> Result<(I, Option<KV>), Error> {
+        self.inner.next_iter(problem, state)
+    }
+
+    fn terminate(&mut self, state: &I) -> TerminationStatus {
+        if self.cancel.load(Ordering::Relaxed) {
+            return TerminationStatus::Terminated(TerminationReason::SolverExit(CANCELLED.into()));
+        }
+        // Iteration 0 is the state after `init`, before any iteration has been observed.
+        if let Some(test) = &mut self.stall
+            && state.get_iter() > 0
+            && test.stalled(state.get_iter(), state.get_best_cost())
+        {
+            return TerminationStatus::Terminated(TerminationReason::SolverExit(
+                NO_IMPROVEMENT.into(),
+            ));
+        }
+        self.inner.terminate(state)
+    }
+}
+
+/// A run's termination as the report names it; cancellation is an error.
+fn termination(reason: Option<&TerminationReason>) -> Result<Termination, SolveError> {
+    match reason {
+        Some(TerminationReason::SolverConverged) => Ok(Termination::Converged),
+        Some(TerminationReason::MaxItersReached) => Ok(Termination::MaxIters),
+        Some(TerminationReason::SolverExit(why)) if why == CANCELLED => Err(SolveError::Cancelled),
+        Some(TerminationReason::SolverExit(why)) if why == NO_IMPROVEMENT => {
+            Ok(Termination::NoImprovement)
+        }
+        other => Err(SolveError::Solver(format!(
+            "unexpected termination: {}",
+            other.map_or("none", |r| r.text())
+        ))),
+    }
+}
+
+/// Minimises `objective` over `bounds` from `initial` with `solver` within `budget`.
 pub fn solve(
     objective: &dyn Cost,
     bounds: &Bounds,
     initial: &[f64],
-    settings: &BalanceSettings,
+    solver: Solver,
+    budget: &SolverBudget,
     control: &Control,
 ) -> Result<SolverReport, SolveError> {
     let started = Instant::now();
@@ -401,36 +442,29 @@ pub fn solve(
         iteration: 0,
         best: start_value,
         best_masses: initial.to_vec(),
-        last_improvement: 0,
         history: vec![HistoryPoint {
             iteration: 0,
             objective: start_value,
         }],
-        cancelled: false,
-        stalled: false,
     }));
     let run = Phase {
         objective,
         tracker: &tracker,
         control,
         evaluations: &evaluations,
-        settings,
+        budget,
     };
     let (termination, restarts, polish_iterations) = if free.is_empty() {
-        (
-            "all counterweights fixed (min_kg = max_kg)".to_string(),
-            0,
-            0,
-        )
+        (Termination::AllFixed, 0, 0)
     } else {
-        match settings.solver {
-            SolverDto::NelderMead => {
-                let (t, r) = run.nelder_mead(mapping(true), settings.max_iters)?;
+        match solver {
+            Solver::NelderMead => {
+                let (t, r) = run.nelder_mead(mapping(true), budget.max_iters)?;
                 (t, r, 0)
             }
-            SolverDto::ParticleSwarm => {
+            Solver::ParticleSwarm => {
                 let t = run.particle_swarm(mapping(false))?;
-                if settings.polish {
+                if budget.polish {
                     let before = tracker.lock().expect("tracker lock").iteration;
                     let (_, r) = run.nelder_mead(mapping(false), before + DEFAULT_POLISH_ITERS)?;
                     let after = tracker.lock().expect("tracker lock").iteration;
@@ -443,17 +477,14 @@ pub fn solve(
     };
     let t = tracker.lock().expect("tracker lock");
     Ok(SolverReport {
-        method: match settings.solver {
-            SolverDto::NelderMead => "nelder_mead",
-            SolverDto::ParticleSwarm => "particle_swarm",
-        },
+        method: solver,
         iterations: t.iteration,
         polish_iterations,
         evaluations: evaluations.load(Ordering::Relaxed),
         termination,
-        seed: (settings.solver == SolverDto::ParticleSwarm).then_some(settings.seed),
+        seed: (solver == Solver::ParticleSwarm).then_some(budget.seed),
         restarts,
-        elapsed_ms: started.elapsed().as_secs_f64() * 1e3,
+        elapsed: started.elapsed(),
         history: t.history.clone(),
         masses: t.best_masses.clone(),
         objective: t.best,
@@ -466,7 +497,7 @@ struct Phase<'a> {
     tracker: &'a Arc<Mutex<Tracker>>,
     control: &'a Control,
     evaluations: &'a Arc<AtomicU64>,
-    settings: &'a BalanceSettings,
+    budget: &'a SolverBudget,
 }
 
 impl Phase<'_> {
@@ -478,15 +509,21 @@ impl Phase<'_> {
         }
     }
 
-    fn watcher(&self, mapping: &Mapping, stall_stops: bool) -> Watcher {
+    fn watcher(&self, mapping: &Mapping) -> Watcher {
         Watcher {
             tracker: self.tracker.clone(),
             control: self.control.clone(),
             mapping: mapping.clone(),
             evaluations: self.evaluations.clone(),
-            max_iters: self.settings.max_iters,
-            tolerance: self.settings.tolerance,
-            stall_stops,
+            max_iters: self.budget.max_iters,
+        }
+    }
+
+    fn stoppable<S>(&self, inner: S, stall: Option<StallTest>) -> Stoppable<S> {
+        Stoppable {
+            inner,
+            cancel: self.control.cancel.clone(),
+            stall,
         }
     }
 
@@ -496,7 +533,7 @@ impl Phase<'_> {
 
     /// Restarted Nelder–Mead from the tracker's best point until iteration `until`
     /// (counted over all phases). Returns the termination and the restart count.
-    fn nelder_mead(&self, mapping: Mapping, until: u64) -> Result<(String, u32), SolveError> {
+    fn nelder_mead(&self, mapping: Mapping, until: u64) -> Result<(Termination, u32), SolveError> {
         let mut restarts = 0;
         loop {
             let (used, best_before, best_masses) = {
@@ -504,7 +541,7 @@ impl Phase<'_> {
                 (t.iteration, t.best, t.best_masses.clone())
             };
             if used >= until {
-                return Ok(("max_iters".into(), restarts));
+                return Ok((Termination::MaxIters, restarts));
             }
             self.lock().base_iteration = used;
             let x0 = mapping.to_solver(&best_masses);
@@ -514,49 +551,38 @@ impl Phase<'_> {
                 mapping.curvature_simplex(&x0, self.objective, best_before)
             };
             let solver = NelderMead::new(simplex)
-                .with_sd_tolerance(
-                    self.settings.tolerance * best_before.abs().max(f64::MIN_POSITIVE),
-                )
+                .with_sd_tolerance(self.budget.tolerance * best_before.abs().max(f64::MIN_POSITIVE))
                 .map_err(|e| SolveError::Solver(e.to_string()))?;
-            let result = Executor::new(self.problem(&mapping), solver)
+            let result = Executor::new(self.problem(&mapping), self.stoppable(solver, None))
                 .configure(|s| s.max_iters(until - used))
-                .add_observer(self.watcher(&mapping, false), ObserverMode::Always)
-                .run();
+                .add_observer(self.watcher(&mapping), ObserverMode::Always)
+                .run()
+                .map_err(|e| SolveError::Solver(e.to_string()))?;
+            let termination = termination(result.state().get_termination_reason())?;
             let t = self.lock();
-            if t.cancelled {
-                return Err(SolveError::Cancelled);
-            }
-            let termination = match result {
-                Ok(r) => termination_text(r.state().get_termination_reason()),
-                Err(e) => return Err(SolveError::Solver(e.to_string())),
-            };
-            let improved = best_before - t.best > self.settings.tolerance * t.best.abs();
-            if !improved || termination != "converged" || restarts >= MAX_RESTARTS {
+            let improved = best_before - t.best > self.budget.tolerance * t.best.abs();
+            if !improved || termination != Termination::Converged || restarts >= MAX_RESTARTS {
                 return Ok((termination, restarts));
             }
             restarts += 1;
         }
     }
 
-    fn particle_swarm(&self, mapping: Mapping) -> Result<String, SolveError> {
+    fn particle_swarm(&self, mapping: Mapping) -> Result<Termination, SolveError> {
         let lower: Vec<f64> = mapping.free.iter().map(|&i| mapping.lower[i]).collect();
         let upper: Vec<f64> = mapping.free.iter().map(|&i| mapping.upper[i]).collect();
-        let solver = ParticleSwarm::new((lower, upper), self.settings.swarm_size)
-            .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(self.settings.seed));
-        let result = Executor::new(self.problem(&mapping), solver)
-            .configure(|s| s.max_iters(self.settings.max_iters))
-            .add_observer(self.watcher(&mapping, true), ObserverMode::Always)
-            .run();
-        let t = self.lock();
-        if t.cancelled {
-            return Err(SolveError::Cancelled);
-        }
-        match result {
-            Ok(r) => Ok(termination_text(r.state().get_termination_reason())),
-            Err(_) if t.stalled => Ok(format!(
-                "converged (no improvement for {STALL_ITERS} iterations)"
-            )),
-            Err(e) => Err(SolveError::Solver(e.to_string())),
-        }
+        let solver = ParticleSwarm::new((lower, upper), self.budget.swarm_size)
+            .with_rng_generator(Xoshiro256PlusPlus::seed_from_u64(self.budget.seed));
+        let stall = StallTest {
+            tolerance: self.budget.tolerance,
+            best: self.lock().best,
+            last_improvement: 0,
+        };
+        let result = Executor::new(self.problem(&mapping), self.stoppable(solver, Some(stall)))
+            .configure(|s| s.max_iters(self.budget.max_iters))
+            .add_observer(self.watcher(&mapping), ObserverMode::Always)
+            .run()
+            .map_err(|e| SolveError::Solver(e.to_string()))?;
+        termination(result.state().get_termination_reason())
     }
 }

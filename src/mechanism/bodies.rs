@@ -8,7 +8,7 @@
 use super::fourbar::FourBarState;
 use super::placement::Frame;
 use super::profile::CrankMotion;
-use crate::model::{Counterweight, Link, Mechanism};
+use crate::domain::{Counterweight, Link, Mechanism};
 use nalgebra::{Complex, Vector3};
 
 /// One rigid body (link or point-mass counterweight) at one instant, SI, engine frame.

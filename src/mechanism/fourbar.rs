@@ -5,7 +5,7 @@
 //! first and second time derivatives give θ3, θ4, their speeds and accelerations in
 //! closed form; nothing here differentiates numerically.
 
-use crate::model::{Branch, Link, Linkage};
+use crate::domain::{Branch, Link, Linkage};
 use nalgebra::Complex;
 
 type C64 = Complex<f64>;

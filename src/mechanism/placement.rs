@@ -1,7 +1,7 @@
 //! From a mechanism's local plane to the engine frame (SPEC §2 "Layout"):
 //! P = A_m · (origin + R(rotation)·S·p, z), S = diag(1, −1) when mirrored.
 
-use crate::model::{Link, Mechanism, Placement};
+use crate::domain::{Link, Mechanism, Placement};
 use nalgebra::{Matrix3, Vector3};
 
 /// The affine map of one placed mechanism: P = linear · (p_x, p_y, z) + offset.
@@ -13,7 +13,7 @@ pub struct Frame {
     pub offset: Vector3<f64>,
     /// det S: −1 for a mirrored mechanism, whose rotations reverse sense.
     pub handedness: f64,
-    pub planes: crate::model::LinkPlanes,
+    pub planes: crate::domain::LinkPlanes,
     pub phase: f64,
 }
 

@@ -1,6 +1,6 @@
 //! Prescribed crank motion θ(t), ω(t), α(t) for the speed profiles (SPEC §2, paper eq. 31).
 
-use crate::model::SpeedProfile;
+use crate::domain::SpeedProfile;
 
 /// Crank rotation, speed and acceleration at one instant (rad, rad/s, rad/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -10,10 +10,8 @@
 use super::wrench::Decomposition;
 use nalgebra::{DMatrix, DVector};
 
-/// Names of the RMS table rows: six components, then the norms |F| and |T|.
-pub const ROWS: [&str; 8] = ["Fx", "Fy", "Fz", "Tx", "Ty", "Tz", "F", "T"];
-
-/// RMS values in SI (N, N·m) in the order of [`ROWS`].
+/// RMS values in SI (N, N·m), indexed by [`crate::domain::Component::index`]: the six
+/// components, then the norms |F| and |T|.
 pub type RmsValues = [f64; 8];
 
 /// The RMS table from the six sums of squares over `samples` samples.

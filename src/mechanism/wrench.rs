@@ -10,13 +10,11 @@
 use super::fourbar::FourBarState;
 use super::placement::Frame;
 use super::rms::{RmsValues, rms_from_sums};
-use crate::model::{Counterweight, Link, Linkage, Mechanism, SpeedProfile};
+use crate::domain::{Counterweight, Link, Linkage, Mechanism, SpeedProfile};
 use nalgebra::{Complex, Vector3};
 
-/// Component order of a wrench sample: Fx, Fy, Fz (N), Tx, Ty, Tz (N·m).
-pub const COMPONENTS: [&str; 6] = ["Fx", "Fy", "Fz", "Tx", "Ty", "Tz"];
-
-/// F0 and the G_j sampled at t_k = k / fs, stored column-wise: series (basis, component)
+/// F0 and the G_j sampled at t_k = k / fs (components in the order of
+/// [`crate::domain::Component::WRENCH`]: Fx, Fy, Fz in N, Tx, Ty, Tz in N·m), stored column-wise: series (basis, component)
 /// is contiguous, basis 0 = F0 and basis j + 1 = G_j.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Decomposition {

@@ -5,7 +5,8 @@
 
 use super::PlotError;
 use super::chart::{self, FONT, SERIES_WIDTH};
-use super::data::{CriticalSpeeds, PlotData};
+use super::natural_frequencies_hz;
+use crate::report::{CriticalSpeedsSection as CriticalSpeeds, ResultDocument};
 use plotters::prelude::*;
 
 /// Where everything sits, in (rpm, Hz).
@@ -55,13 +56,13 @@ pub fn geometry(cs: &CriticalSpeeds, natural_hz: &[f64]) -> Geometry {
     }
 }
 
-fn parts(data: &PlotData) -> Result<(&CriticalSpeeds, Vec<f64>), PlotError> {
+fn parts(data: &ResultDocument) -> Result<(&CriticalSpeeds, Vec<f64>), PlotError> {
     let cs = data.critical_speeds.as_ref().ok_or_else(|| {
         PlotError::Missing(
             "the result has no critical speeds (analysis.critical_speeds was off)".into(),
         )
     })?;
-    let natural = data.natural_frequencies_hz();
+    let natural = natural_frequencies_hz(data);
     if natural.is_empty()
         || cs.rpm_range[1].partial_cmp(&cs.rpm_range[0]) != Some(std::cmp::Ordering::Greater)
     {
@@ -72,7 +73,7 @@ fn parts(data: &PlotData) -> Result<(&CriticalSpeeds, Vec<f64>), PlotError> {
     Ok((cs, natural))
 }
 
-pub fn check(data: &PlotData) -> Result<(), PlotError> {
+pub fn check(data: &ResultDocument) -> Result<(), PlotError> {
     parts(data).map(|_| ())
 }
 
@@ -80,10 +81,10 @@ const SAFE: RGBColor = RGBColor(160, 220, 160);
 
 /// One series per order and per natural frequency; a circle per critical speed; a
 /// shaded rectangle per safe band.
-pub fn campbell(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> {
+pub fn campbell(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
     let (cs, natural) = parts(data)?;
     let g = geometry(cs, &natural);
-    let margin = cs.margin_pct.unwrap_or(10.0);
+    let margin = cs.margin_pct;
     chart::document(size, "Campbell diagram", |area| {
         let (rpm0, rpm1) = g.rpm_range;
         let mut chart = ChartBuilder::on(area)
@@ -156,7 +157,7 @@ pub fn campbell(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plots::data::Crossing;
+    use crate::report::Crossing;
 
     fn speeds() -> (CriticalSpeeds, Vec<f64>) {
         let natural = vec![10.0, 25.0, 40.0];
@@ -173,7 +174,7 @@ mod tests {
         let cs = CriticalSpeeds {
             rpm_range: [0.0, 3000.0],
             max_order: 3,
-            margin_pct: Some(10.0),
+            margin_pct: 10.0,
             crossings,
             safe_bands_rpm: vec![[700.0, 900.0]],
         };

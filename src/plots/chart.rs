@@ -40,11 +40,12 @@ pub fn palette(i: usize) -> RGBColor {
 }
 
 /// The colour and legend label of a response or trace case.
-pub fn case_style(case: &str) -> (RGBColor, &'static str) {
+pub fn case_style(case: crate::domain::Case) -> (RGBColor, &'static str) {
+    use crate::domain::Case;
     match case {
-        "unbalanced" => (UNBALANCED, "unbalanced"),
-        "cs_balanced" => (CS_BALANCED, "CS-balanced"),
-        _ => (BALANCED, "balanced"),
+        Case::Unbalanced => (UNBALANCED, "unbalanced"),
+        Case::Balanced => (BALANCED, "balanced"),
+        Case::CsBalanced => (CS_BALANCED, "CS-balanced"),
     }
 }
 

@@ -3,9 +3,10 @@
 
 use super::PlotError;
 use super::chart::{self, Panel, Series};
-use super::data::{Balance, PlotData};
+use crate::domain::{Normalize, Solver};
+use crate::report::{BalanceSection, ResultDocument};
 
-fn balance(data: &PlotData) -> Result<&Balance, PlotError> {
+fn balance(data: &ResultDocument) -> Result<&BalanceSection, PlotError> {
     data.balance
         .as_ref()
         .filter(|b| !b.solver.history.is_empty())
@@ -16,7 +17,7 @@ fn balance(data: &PlotData) -> Result<&Balance, PlotError> {
         })
 }
 
-pub fn check(data: &PlotData) -> Result<(), PlotError> {
+pub fn check(data: &ResultDocument) -> Result<(), PlotError> {
     balance(data).map(|_| ())
 }
 
@@ -43,26 +44,26 @@ pub fn staircase(iterations: &[f64], objective: &[f64], last: Option<f64>) -> (V
 }
 
 /// Two series: the solver's best objective and the certified optimum.
-pub fn convergence(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> {
+pub fn convergence(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
     let b = balance(data)?;
-    let iterations: Vec<f64> = b.solver.history.iter().map(|h| h.iteration).collect();
-    let objective: Vec<f64> = b
+    let iterations: Vec<f64> = b
         .solver
         .history
         .iter()
-        .map(|h| h.objective.unwrap_or(f64::NAN))
+        .map(|h| h.iteration as f64)
         .collect();
-    let (x, y) = staircase(&iterations, &objective, b.solver.iterations);
-    let unit = match b.objective.normalize.as_deref() {
-        Some("none") => "N and N·mm, weighted",
-        _ => "1 = unbalanced",
+    let objective: Vec<f64> = b.solver.history.iter().map(|h| h.objective).collect();
+    let (x, y) = staircase(&iterations, &objective, Some(b.solver.iterations as f64));
+    let unit = match b.objective.normalize {
+        Normalize::None => "N and N·mm, weighted",
+        Normalize::Unbalanced => "1 = unbalanced",
     };
-    let method = b.solver.method.as_deref().unwrap_or("solver");
+    let method = match b.solver.method {
+        Solver::NelderMead => "Nelder–Mead",
+        Solver::ParticleSwarm => "particle swarm",
+    };
     let mut panel = Panel::new(
-        format!(
-            "{method}, {} mode",
-            b.mode.as_deref().unwrap_or("vs").to_uppercase()
-        ),
+        format!("{method}, {} mode", b.mode.as_str().to_uppercase()),
         "Iteration (count)",
         format!("Objective f ({unit})"),
     );
@@ -74,15 +75,13 @@ pub fn convergence(data: &PlotData, size: (u32, u32)) -> Result<String, PlotErro
     });
     let span = chart::extent(x.iter().copied()).unwrap_or((0.0, 1.0));
     let optimum_x = [span.0, span.1];
-    let optimum_y = b.objective.certified_optimum.map(|f| [f, f]);
-    if let Some(y) = &optimum_y {
-        panel.series.push(Series {
-            label: "certified optimum".into(),
-            color: chart::CS_BALANCED,
-            x: &optimum_x,
-            y,
-        });
-    }
+    let optimum_y = [b.objective.certified_optimum; 2];
+    panel.series.push(Series {
+        label: "certified optimum".into(),
+        color: chart::CS_BALANCED,
+        x: &optimum_x,
+        y: &optimum_y,
+    });
     chart::document(size, "Solver convergence", |area| panel.draw(area))
 }
 

@@ -1,26 +1,35 @@
 //! The driving-point mobility (paper Fig. 6) and the modes' participation in one of its
 //! outputs (Fig. 7).
 
-use super::PlotError;
 use super::chart::{self, Panel, Series};
-use super::data::{Frf, PlotData};
+use super::{PlotError, natural_frequencies_hz};
+use crate::domain::Output;
+use crate::report::{FrfSection, Participation, ResultDocument};
 
-fn frf(data: &PlotData) -> Result<&Frf, PlotError> {
+fn output_name(output: Output) -> &'static str {
+    match output {
+        Output::Yx => "Yx",
+        Output::Yy => "Yy",
+        Output::Yz => "Yz",
+    }
+}
+
+fn frf(data: &ResultDocument) -> Result<&FrfSection, PlotError> {
     data.frf
         .as_ref()
         .filter(|f| !f.frequencies_hz.is_empty())
         .ok_or_else(|| PlotError::Missing("the result has no FRF (analysis.frf was off)".into()))
 }
 
-pub fn check_frf(data: &PlotData) -> Result<(), PlotError> {
+pub fn check_frf(data: &ResultDocument) -> Result<(), PlotError> {
     frf(data).map(|_| ())
 }
 
 /// Magnitude (dB re 1 (m/s)/N) and phase (°) of Yx, Yy, Yz: 3 series in each of two
 /// panels, the natural frequencies marked.
-pub fn mobility(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> {
+pub fn mobility(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
     let frf = frf(data)?;
-    let markers = || chart::frequency_markers(&data.natural_frequencies_hz());
+    let markers = || chart::frequency_markers(&natural_frequencies_hz(data));
     let mut magnitude = Panel::new(
         "Magnitude",
         "Frequency (Hz)",
@@ -29,16 +38,17 @@ pub fn mobility(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> 
     let mut phase = Panel::new("Phase", "Frequency (Hz)", "Phase (°)");
     magnitude.markers = markers();
     phase.markers = markers();
-    for (i, (name, output)) in frf.outputs.iter().enumerate() {
+    for (i, output) in Output::ALL.into_iter().enumerate() {
+        let (name, output) = (output_name(output), frf.outputs.get(output));
         let color = chart::palette(i);
         magnitude.series.push(Series {
-            label: name.clone(),
+            label: name.into(),
             color,
             x: &frf.frequencies_hz,
             y: &output.magnitude_db,
         });
         phase.series.push(Series {
-            label: name.clone(),
+            label: name.into(),
             color,
             x: &frf.frequencies_hz,
             y: &output.phase_deg,
@@ -55,27 +65,23 @@ pub fn mobility(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> 
 /// stays below it everywhere does not participate in the output and is not drawn.
 pub const PARTICIPATION_RANGE_DB: f64 = 120.0;
 
-fn participation_parts(data: &PlotData) -> Result<(&Frf, &super::data::Participation), PlotError> {
+fn participation_parts(data: &ResultDocument) -> Result<(&FrfSection, &Participation), PlotError> {
     let frf = frf(data)?;
-    let p = frf
-        .participation
-        .as_ref()
+    let p = Some(&frf.participation)
         .filter(|p| !p.modes.is_empty())
         .ok_or_else(|| PlotError::Missing("the result has no modal participation".into()))?;
     Ok((frf, p))
 }
 
-pub fn check_participation(data: &PlotData) -> Result<(), PlotError> {
+pub fn check_participation(data: &ResultDocument) -> Result<(), PlotError> {
     participation_parts(data).map(|_| ())
 }
 
 /// The chosen output's magnitude and every participating mode's |Y^r| (dB).
-pub fn participation(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> {
+pub fn participation(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
     let (frf, p) = participation_parts(data)?;
-    let total = frf
-        .outputs
-        .get(&p.output)
-        .map(|o| o.magnitude_db.as_slice());
+    let total = Some(frf.outputs.get(p.output).magnitude_db.as_slice());
+    let name = output_name(p.output);
     let top = chart::extent(
         p.modes
             .iter()
@@ -85,14 +91,14 @@ pub fn participation(data: &PlotData, size: (u32, u32)) -> Result<String, PlotEr
     .map_or(0.0, |(_, hi)| hi);
     let floor = top - PARTICIPATION_RANGE_DB;
     let mut panel = Panel::new(
-        format!("Mode participation in {}", p.output),
+        format!("Mode participation in {name}"),
         "Frequency (Hz)",
-        format!("|{}| (dB re 1 (m/s)/N)", p.output),
+        format!("|{name}| (dB re 1 (m/s)/N)"),
     );
     panel.y_floor = Some(floor);
     if let Some(y) = total {
         panel.series.push(Series {
-            label: format!("{} (all modes)", p.output),
+            label: format!("{name} (all modes)"),
             color: plotters::style::BLACK,
             x: &frf.frequencies_hz,
             y,
@@ -109,6 +115,6 @@ pub fn participation(data: &PlotData, size: (u32, u32)) -> Result<String, PlotEr
             });
         }
     }
-    let caption = format!("Modal participation in the mobility {}", p.output);
+    let caption = format!("Modal participation in the mobility {name}");
     chart::document(size, &caption, |area| panel.draw(area))
 }

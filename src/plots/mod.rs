@@ -1,6 +1,6 @@
 //! Plots of a result document as SVG (plotters' SVG backend, no font feature: no system
 //! libraries; the SVG names a generic `sans-serif` family and the viewer lays out the
-//! text). Each plot is a pure function from the parsed result to the SVG text.
+//! text). Each plot is a pure function from the [`ResultDocument`] to the SVG text.
 //!
 //! | name | what | axes |
 //! | --- | --- | --- |
@@ -17,12 +17,13 @@
 pub mod campbell;
 pub mod chart;
 pub mod convergence;
-pub mod data;
 pub mod frf;
 pub mod modes;
 pub mod traces;
 
-pub use data::PlotData;
+use crate::domain::Case;
+pub use crate::domain::Profile;
+use crate::report::{ResponseCase, ResultDocument};
 use serde::{Deserialize, Serialize};
 use traces::Wrench;
 use utoipa::ToSchema;
@@ -109,7 +110,7 @@ impl PlotName {
     }
 
     /// Ok when `data` holds what this plot draws; else why not.
-    pub fn check(self, data: &PlotData) -> Result<(), PlotError> {
+    pub fn check(self, data: &ResultDocument) -> Result<(), PlotError> {
         match self {
             PlotName::Forces | PlotName::Moments => traces::profile_traces(data, Profile::Vs)
                 .or_else(|_| traces::profile_traces(data, Profile::Cs))
@@ -125,24 +126,6 @@ impl PlotName {
     }
 }
 
-/// The evaluation profile whose wrench traces `forces` and `moments` draw.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum Profile {
-    #[default]
-    Vs,
-    Cs,
-}
-
-impl Profile {
-    pub fn key(self) -> &'static str {
-        match self {
-            Profile::Vs => "vs",
-            Profile::Cs => "cs",
-        }
-    }
-}
-
 /// Bounds of a requested width or height (px).
 pub const MIN_SIZE_PX: u32 = 200;
 pub const MAX_SIZE_PX: u32 = 4000;
@@ -154,8 +137,33 @@ pub struct Options {
     pub height: Option<u32>,
 }
 
+/// The natural frequencies (Hz) in mode order: from the modal section, else from the
+/// FRF's Table 5.
+pub fn natural_frequencies_hz(data: &ResultDocument) -> Vec<f64> {
+    match (&data.modal, &data.frf) {
+        (Some(m), _) if !m.modes.is_empty() => m.modes.iter().map(|m| m.frequency_hz).collect(),
+        (_, Some(f)) => f.table.iter().map(|r| r.modal_hz).collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// Every response case present, in drawing order.
+pub fn response_cases(data: &ResultDocument) -> Vec<(Case, &ResponseCase)> {
+    data.response
+        .iter()
+        .flat_map(|r| {
+            [
+                (Case::Unbalanced, Some(&r.unbalanced)),
+                (Case::Balanced, Some(&r.balanced)),
+                (Case::CsBalanced, r.cs_balanced.as_ref()),
+            ]
+        })
+        .filter_map(|(case, c)| c.map(|c| (case, c)))
+        .collect()
+}
+
 /// The plots `data` can draw, in [`PlotName::ALL`] order.
-pub fn available(data: &PlotData) -> Vec<PlotName> {
+pub fn available(data: &ResultDocument) -> Vec<PlotName> {
     PlotName::ALL
         .into_iter()
         .filter(|p| p.check(data).is_ok())
@@ -163,7 +171,11 @@ pub fn available(data: &PlotData) -> Vec<PlotName> {
 }
 
 /// Draws `name` from `data` as an SVG document.
-pub fn render(name: PlotName, data: &PlotData, options: &Options) -> Result<String, PlotError> {
+pub fn render(
+    name: PlotName,
+    data: &ResultDocument,
+    options: &Options,
+) -> Result<String, PlotError> {
     let (w, h) = name.default_size();
     let size = (options.width.unwrap_or(w), options.height.unwrap_or(h));
     match name {
@@ -197,7 +209,8 @@ mod tests {
 
     #[test]
     fn an_empty_result_can_draw_nothing_and_says_why() {
-        let data = PlotData::default();
+        let data: ResultDocument =
+            serde_json::from_value(serde_json::json!({"kind": "analyze"})).unwrap();
         assert!(available(&data).is_empty());
         for p in PlotName::ALL {
             match render(p, &data, &Options::default()) {

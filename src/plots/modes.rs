@@ -3,13 +3,9 @@
 
 use super::PlotError;
 use super::chart::{self, FONT, SERIES_WIDTH};
-use super::data::{Mode, PlotData};
+use crate::report::{ModeReport, ResultDocument};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-
-/// The outline when the result holds no mount positions (stored before they were
-/// added): a 1 m cube about the centre of gravity, labelled as such.
-const NOMINAL_HALF_MM: f64 = 500.0;
 
 /// Largest displacement drawn, as a fraction of the outline's largest side: mode
 /// shapes have no amplitude of their own.
@@ -94,7 +90,7 @@ pub fn displaced(
         .collect()
 }
 
-fn modes(data: &PlotData) -> Result<&[Mode], PlotError> {
+fn modes(data: &ResultDocument) -> Result<&[ModeReport], PlotError> {
     data.modal
         .as_ref()
         .map(|m| m.modes.as_slice())
@@ -104,7 +100,7 @@ fn modes(data: &PlotData) -> Result<&[Mode], PlotError> {
         })
 }
 
-pub fn check(data: &PlotData) -> Result<(), PlotError> {
+pub fn check(data: &ResultDocument) -> Result<(), PlotError> {
     modes(data).map(|_| ())
 }
 
@@ -113,30 +109,22 @@ fn tuple(p: [f64; 3]) -> (f64, f64, f64) {
 }
 
 /// One 3-D panel per mode; each draws one solid polyline, the displaced outline.
-pub fn mode_shapes(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> {
+pub fn mode_shapes(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
     let modes = modes(data)?;
     let mounts = data
         .modal
         .as_ref()
         .map(|m| m.mount_positions_mm.clone())
         .unwrap_or_default();
-    let (mounts, outline) = if mounts.is_empty() {
-        let h = NOMINAL_HALF_MM;
-        (Vec::new(), box_corners(&[[-h, -h, -h], [h, h, h]]))
-    } else {
-        (mounts.clone(), box_corners(&mounts))
-    };
+    let outline = box_corners(&mounts);
     let sides = [0, 1, 2].map(|a| outline[6][a] - outline[0][a]);
     let size_mm = sides.iter().copied().fold(0.0, f64::max).max(1.0);
     let centre = [0, 1, 2].map(|a| 0.5 * (outline[6][a] + outline[0][a]));
     let half = 0.5 * size_mm * (1.0 + 2.0 * DISPLAY_FRACTION);
     let range = |a: usize| (centre[a] - half)..(centre[a] + half);
     let rest = edge_path(&outline);
-    let caption = if mounts.is_empty() {
-        "Mode shapes (outline: nominal 1 m cube; displacements scaled for display)"
-    } else {
-        "Mode shapes (outline: box spanned by the mounts; displacements scaled for display)"
-    };
+    let caption =
+        "Mode shapes (outline: box spanned by the mounts; displacements scaled for display)";
     chart::document(size, caption, |area| {
         let columns = 3.min(modes.len());
         let rows = modes.len().div_ceil(columns);
@@ -148,7 +136,7 @@ pub fn mode_shapes(data: &PlotData, size: (u32, u32)) -> Result<String, PlotErro
                 "Mode {}: {} Hz ({})",
                 i + 1,
                 chart::tick(mode.frequency_hz),
-                mode.dominant.as_deref().unwrap_or("-")
+                mode.dominant
             );
             let mut chart = ChartBuilder::on(panel)
                 .caption(title, (FONT, 14))

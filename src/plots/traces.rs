@@ -3,8 +3,9 @@
 //! amplitude spectra (Fig. 10).
 
 use super::chart::{self, Panel, Series};
-use super::data::{Case, PlotData, ProfileTraces};
-use super::{PlotError, Profile};
+use super::{PlotError, Profile, natural_frequencies_hz, response_cases};
+use crate::domain::{Axis, Case, Component};
+use crate::report::{ResponseCase, ResultDocument, Traces, Xyz};
 
 /// Which wrench part: forces `Fx Fy Fz` in N or moments `Tx Ty Tz` in N·mm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -14,29 +15,44 @@ pub enum Wrench {
 }
 
 impl Wrench {
-    fn components(self) -> ([&'static str; 3], &'static str) {
+    fn components(self) -> ([(Component, &'static str); 3], &'static str) {
         match self {
-            Wrench::Forces => (["Fx", "Fy", "Fz"], "N"),
-            Wrench::Moments => (["Tx", "Ty", "Tz"], "N·mm"),
+            Wrench::Forces => (
+                [
+                    (Component::Fx, "Fx"),
+                    (Component::Fy, "Fy"),
+                    (Component::Fz, "Fz"),
+                ],
+                "N",
+            ),
+            Wrench::Moments => (
+                [
+                    (Component::Tx, "Tx"),
+                    (Component::Ty, "Ty"),
+                    (Component::Tz, "Tz"),
+                ],
+                "N·mm",
+            ),
         }
     }
 }
 
-pub fn profile_traces(data: &PlotData, profile: Profile) -> Result<&ProfileTraces, PlotError> {
+pub fn profile_traces(data: &ResultDocument, profile: Profile) -> Result<&Traces, PlotError> {
     data.traces
-        .get(profile.key())
+        .as_ref()
+        .map(|t| t.get(profile))
         .filter(|t| !t.time_s.is_empty())
         .ok_or_else(|| {
             PlotError::Missing(format!(
                 "the result has no shaking-wrench traces for the {} profile",
-                profile.key()
+                profile.as_str()
             ))
         })
 }
 
 /// Unbalanced and balanced, per component: 2 series in each of 3 panels.
 pub fn wrench(
-    data: &PlotData,
+    data: &ResultDocument,
     which: Wrench,
     profile: Profile,
     size: (u32, u32),
@@ -45,21 +61,19 @@ pub fn wrench(
     let (components, unit) = which.components();
     let panels: Vec<Panel> = components
         .iter()
-        .map(|&c| {
-            let mut panel = Panel::new(c, "Time (s)", format!("{c} ({unit})"));
+        .map(|&(c, name)| {
+            let mut panel = Panel::new(name, "Time (s)", format!("{name} ({unit})"));
             for (case, values) in [
-                ("unbalanced", &traces.unbalanced),
-                ("balanced", &traces.balanced),
+                (Case::Unbalanced, &traces.unbalanced),
+                (Case::Balanced, &traces.balanced),
             ] {
-                if let Some(y) = values.get(c) {
-                    let (color, label) = chart::case_style(case);
-                    panel.series.push(Series {
-                        label: label.into(),
-                        color,
-                        x: &traces.time_s,
-                        y,
-                    });
-                }
+                let (color, label) = chart::case_style(case);
+                panel.series.push(Series {
+                    label: label.into(),
+                    color,
+                    x: &traces.time_s,
+                    y: values.get(c),
+                });
             }
             panel
         })
@@ -70,22 +84,16 @@ pub fn wrench(
     };
     let caption = format!(
         "{what}, unbalanced vs balanced ({} profile)",
-        profile.key().to_uppercase()
+        profile.as_str().to_uppercase()
     );
     chart::document(size, &caption, |area| chart::stacked(area, &panels))
 }
 
-fn cases_with<'a, T>(
-    data: &'a PlotData,
-    part: impl Fn(&'a Case) -> Option<&'a T>,
+fn cases<'a>(
+    data: &'a ResultDocument,
     what: &str,
-) -> Result<Vec<(&'static str, &'a T)>, PlotError> {
-    let cases: Vec<(&'static str, &T)> = data
-        .response
-        .iter()
-        .flat_map(|r| r.cases())
-        .filter_map(|(name, case)| part(case).map(|p| (name, p)))
-        .collect();
+) -> Result<Vec<(Case, &'a ResponseCase)>, PlotError> {
+    let cases = response_cases(data);
     if cases.is_empty() {
         return Err(PlotError::Missing(format!(
             "the result has no {what} (analysis.response was off)"
@@ -94,24 +102,31 @@ fn cases_with<'a, T>(
     Ok(cases)
 }
 
-pub fn check_velocity(data: &PlotData) -> Result<(), PlotError> {
-    cases_with(data, |c| c.traces.as_ref(), "velocity traces").map(|_| ())
+pub fn check_velocity(data: &ResultDocument) -> Result<(), PlotError> {
+    cases(data, "velocity traces").map(|_| ())
 }
 
-pub fn check_spectrum(data: &PlotData) -> Result<(), PlotError> {
-    cases_with(data, |c| c.spectrum.as_ref(), "velocity spectra").map(|_| ())
+pub fn check_spectrum(data: &ResultDocument) -> Result<(), PlotError> {
+    cases(data, "velocity spectra").map(|_| ())
+}
+
+fn by_axis<T>(v: &Xyz<T>, axis: Axis) -> &T {
+    match axis {
+        Axis::X => &v.x,
+        Axis::Y => &v.y,
+        Axis::Z => &v.z,
+    }
 }
 
 /// One panel per engine axis, one series per response case.
 fn axis_panels<'a>(
-    cases: &[(&'static str, &'a [f64], &'a super::data::Axes)],
+    cases: &[(Case, &'a [f64], &'a Xyz<Vec<f64>>)],
     x_label: &str,
     y_label: impl Fn(&str) -> String,
     natural_hz: &[f64],
 ) -> Vec<Panel<'a>> {
-    ["x", "y", "z"]
+    [(Axis::X, "x"), (Axis::Y, "y"), (Axis::Z, "z")]
         .into_iter()
-        .enumerate()
         .map(|(axis, name)| {
             let mut panel = Panel::new(format!("Y{name}"), x_label, y_label(name));
             panel.markers = chart::frequency_markers(natural_hz);
@@ -121,7 +136,7 @@ fn axis_panels<'a>(
                     label: label.into(),
                     color,
                     x,
-                    y: values.by_axis()[axis].1,
+                    y: by_axis::<Vec<f64>>(values, axis),
                 });
             }
             panel
@@ -130,10 +145,10 @@ fn axis_panels<'a>(
 }
 
 /// Y_x, Y_y, Y_z of the centre of gravity against time, one series per response case.
-pub fn velocity(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> {
-    let cases: Vec<_> = cases_with(data, |c| c.traces.as_ref(), "velocity traces")?
+pub fn velocity(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
+    let cases: Vec<_> = cases(data, "velocity traces")?
         .into_iter()
-        .map(|(case, t)| (case, t.time_s.as_slice(), &t.velocity_mm_s))
+        .map(|(case, c)| (case, c.traces.time_s.as_slice(), &c.traces.velocity_mm_s))
         .collect();
     let panels = axis_panels(&cases, "Time (s)", |a| format!("Velocity Y{a} (mm/s)"), &[]);
     chart::document(size, "Velocity response of the centre of gravity", |area| {
@@ -142,12 +157,18 @@ pub fn velocity(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> 
 }
 
 /// Amplitude spectra of the steady-state velocities, natural frequencies marked.
-pub fn spectrum(data: &PlotData, size: (u32, u32)) -> Result<String, PlotError> {
-    let cases: Vec<_> = cases_with(data, |c| c.spectrum.as_ref(), "velocity spectra")?
+pub fn spectrum(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
+    let cases: Vec<_> = cases(data, "velocity spectra")?
         .into_iter()
-        .map(|(case, s)| (case, s.frequencies_hz.as_slice(), &s.amplitude_mm_s))
+        .map(|(case, c)| {
+            (
+                case,
+                c.spectrum.frequencies_hz.as_slice(),
+                &c.spectrum.amplitude_mm_s,
+            )
+        })
         .collect();
-    let natural = data.natural_frequencies_hz();
+    let natural = natural_frequencies_hz(data);
     let panels = axis_panels(
         &cases,
         "Frequency (Hz)",

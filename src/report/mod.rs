@@ -1,124 +1,59 @@
-//! The result document (SPEC §5 table): the paths portal code reads. Units are those of
-//! the paper's tables: forces in N, moments in N·mm, time in s.
+//! The result document (SPEC §5): its types, declared once with `Serialize`,
+//! `Deserialize` and `ToSchema`, and the one place where outcomes become it. `dcr run`
+//! prints it, `GET /v1/jobs/{id}/result` returns it, the plots read it and the OpenAPI
+//! document describes it. This layer converts units (N·m → N·mm, m/s → mm/s, rad/s →
+//! rpm, magnitudes → dB), names things and decimates traces; the kernels do none of it.
+//!
+//! Units are those of the paper's tables: forces in N, moments in N·mm, velocities in
+//! mm/s, time in s, frequencies in Hz, crank speeds in rpm, mobility in dB re 1 (m/s)/N.
 
+pub mod balance;
+pub mod decimate;
 pub mod vibration;
+pub mod wrench;
 
-use crate::balancing::SolverReport;
-pub use crate::evaluation::PerProfile;
-use crate::evaluation::ProfileEvaluation;
-use crate::mechanism::{ROWS, RmsValues};
-use crate::model::{JobKind, MetricDto, ModeDto, NormalizeDto};
-use crate::units::NMM_PER_NM;
-use serde::Serialize;
-use std::collections::BTreeMap;
+pub use balance::{
+    BalanceSection, Comparison, CounterweightBounds, ObjectiveReport, SolverSection,
+};
+pub use vibration::*;
+pub use wrench::{Components, RmsRow, Traces, rms_table};
 
-/// One row of Table 4.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
-pub struct RmsRow {
-    pub unbalanced: f64,
-    pub balanced: f64,
-    /// (unbalanced − balanced)/unbalanced·100; null where the unbalanced value is zero
-    /// (e.g. Fz of an untilted engine), where a percentage means nothing.
-    pub reduction_pct: Option<f64>,
-}
+use crate::domain::{JobKind, PerProfile};
+use crate::mechanism::Evaluations;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
-pub type RmsTable = BTreeMap<&'static str, RmsRow>;
-
-/// Converts an SI RMS table to report units: moment rows (T…) from N·m to N·mm.
-pub fn report_units(values: &RmsValues) -> RmsValues {
-    std::array::from_fn(|i| {
-        if ROWS[i].starts_with('T') {
-            values[i] * NMM_PER_NM
-        } else {
-            values[i]
-        }
-    })
-}
-
+/// (before − after)/before·100: positive where the value fell, negative where it rose.
+/// None when `before` is rounding noise of an exact zero (at most 1e-12 of `scale`, the
+/// largest value of its group), where a percentage means nothing.
 pub fn reduction_pct(before: f64, after: f64, scale: f64) -> Option<f64> {
-    // Below 1e-12 of its group's norm an RMS value is rounding noise of an exact zero.
     (before > 1e-12 * scale).then(|| (before - after) / before * 100.0)
 }
 
-/// Rows of a two-column table in report units: `row(before, after, change %)` per
-/// component, the percentage relative to `before` (null where `before` is zero within its
-/// group's norm).
-pub fn paired_rows<T>(
-    before: &RmsValues,
-    after: &RmsValues,
-    row: impl Fn(f64, f64, Option<f64>) -> T,
-) -> BTreeMap<&'static str, T> {
-    let (u, b) = (report_units(before), report_units(after));
-    ROWS.iter()
-        .enumerate()
-        .map(|(i, name)| {
-            let scale = if i < 3 || i == 6 { u[6] } else { u[7] };
-            (*name, row(u[i], b[i], reduction_pct(u[i], b[i], scale)))
-        })
-        .collect()
+/// A value per axis of the engine frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Xyz<T> {
+    pub x: T,
+    pub y: T,
+    pub z: T,
 }
 
-pub fn rms_table(unbalanced: &RmsValues, balanced: &RmsValues) -> RmsTable {
-    paired_rows(
-        unbalanced,
-        balanced,
-        |unbalanced, balanced, reduction_pct| RmsRow {
-            unbalanced,
-            balanced,
-            reduction_pct,
-        },
-    )
-}
+impl<T> Xyz<T> {
+    pub fn from_array([x, y, z]: [T; 3]) -> Xyz<T> {
+        Xyz { x, y, z }
+    }
 
-/// Shaking traces of one profile, decimated (Figs. 3, 4).
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct Traces {
-    pub time_s: Vec<f64>,
-    pub unbalanced: BTreeMap<&'static str, Vec<f64>>,
-    pub balanced: BTreeMap<&'static str, Vec<f64>>,
-}
-
-/// Indices 0, s, 2s, … with s = ⌈N / max_points⌉, so at most `max_points` samples.
-pub fn decimation(samples: usize, max_points: usize) -> impl Iterator<Item = usize> {
-    let step = samples.div_ceil(max_points.max(1)).max(1);
-    (0..samples).step_by(step)
-}
-
-fn series(
-    eval: &ProfileEvaluation,
-    masses: &[f64],
-    picks: &[usize],
-) -> BTreeMap<&'static str, Vec<f64>> {
-    let d = &eval.decomposition;
-    let mut rows: [Vec<f64>; 8] = std::array::from_fn(|_| Vec::with_capacity(picks.len()));
-    for &k in picks {
-        let w = d.wrench(masses, k);
-        let t = [w[3] * NMM_PER_NM, w[4] * NMM_PER_NM, w[5] * NMM_PER_NM];
-        let f_norm = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
-        let t_norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-        for (row, v) in rows
-            .iter_mut()
-            .zip([w[0], w[1], w[2], t[0], t[1], t[2], f_norm, t_norm])
-        {
-            row.push(v);
+    pub fn map<U>(self, f: impl Fn(T) -> U) -> Xyz<U> {
+        Xyz {
+            x: f(self.x),
+            y: f(self.y),
+            z: f(self.z),
         }
     }
-    ROWS.iter().copied().zip(rows).collect()
 }
 
-pub fn traces(eval: &ProfileEvaluation, masses: &[f64], max_points: usize) -> Traces {
-    let d = &eval.decomposition;
-    let picks: Vec<usize> = decimation(d.samples(), max_points).collect();
-    let zero = vec![0.0; masses.len()];
-    Traces {
-        time_s: picks.iter().map(|&k| k as f64 / d.sample_rate()).collect(),
-        unbalanced: series(eval, &zero, &picks),
-        balanced: series(eval, masses, &picks),
-    }
-}
-
-/// Sampling facts of one profile, so a reader knows what the RMS values average over.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+/// Sampling facts of one evaluation profile: what its RMS values average over.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ProfileInfo {
     pub samples: usize,
     pub duration_s: f64,
@@ -126,7 +61,7 @@ pub struct ProfileInfo {
 }
 
 impl ProfileInfo {
-    pub fn of(eval: &ProfileEvaluation) -> ProfileInfo {
+    pub fn of(eval: &crate::mechanism::ProfileEvaluation) -> ProfileInfo {
         let d = &eval.decomposition;
         ProfileInfo {
             samples: d.samples(),
@@ -136,84 +71,115 @@ impl ProfileInfo {
     }
 }
 
-#[derive(Debug, Clone, Serialize, PartialEq)]
+/// A counterweight's mass in the `balanced` columns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct CounterweightMass {
     pub name: String,
     pub mass_kg: f64,
 }
 
-/// What `dcr run` prints and `GET /v1/jobs/{id}/result` returns.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+/// What `dcr run` prints and `GET /v1/jobs/{id}/result` returns. Sections a kind does
+/// not produce (or an analysis switched off) are absent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ResultDocument {
     pub kind: JobKind,
     /// The masses the `balanced` columns use: given (`analyze`) or optimised (`balance`).
-    pub counterweights: Vec<CounterweightMass>,
-    pub profiles: PerProfile<ProfileInfo>,
-    pub rms: PerProfile<RmsTable>,
-    pub traces: PerProfile<Traces>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub counterweights: Option<Vec<CounterweightMass>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub profiles: Option<PerProfile<ProfileInfo>>,
+    /// Table 4: RMS of the shaking forces (N) and moments (N·mm), unbalanced and balanced.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub rms: Option<PerProfile<Components<RmsRow>>>,
+    /// Figs. 3–4: the shaking wrench over each profile, decimated to `max_points`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub traces: Option<PerProfile<Traces>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub balance: Option<BalanceSection>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    /// With `balance.compare`: Table 3 and both optimisations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub comparison: Option<Comparison>,
-    /// `modal`, `frf`, `critical_speeds`, `response`, `verification` at the top level.
-    #[serde(flatten)]
-    pub vibration: vibration::VibrationSections,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub modal: Option<ModalSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub frf: Option<FrfSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub critical_speeds: Option<CriticalSpeedsSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub response: Option<ResponseSection>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub verification: Option<VerificationSection>,
 }
 
-/// Table 2 row, plus the certified optimum's mass for the same counterweight.
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct CounterweightBounds {
-    pub name: String,
-    pub min_kg: f64,
-    pub initial_kg: f64,
-    pub max_kg: f64,
-    pub optimized_kg: f64,
-    pub certified_kg: f64,
+impl ResultDocument {
+    /// The engine sections every balance and analyze result has: the masses, the
+    /// profiles' sampling, Table 4 and the traces, with `masses` as the balanced case.
+    pub fn engine(
+        kind: JobKind,
+        job: &crate::domain::Job,
+        evals: &Evaluations,
+        masses: &[f64],
+    ) -> ResultDocument {
+        ResultDocument {
+            kind,
+            counterweights: Some(
+                job.counterweights
+                    .iter()
+                    .zip(masses)
+                    .map(|(c, m)| CounterweightMass {
+                        name: c.name.clone(),
+                        mass_kg: *m,
+                    })
+                    .collect(),
+            ),
+            profiles: Some(evals.map(ProfileInfo::of)),
+            rms: Some(evals.map(|e| rms_table(&e.unbalanced(), &e.rms(masses)))),
+            traces: Some(evals.map(|e| wrench::traces(e, masses, job.max_points))),
+            balance: None,
+            comparison: None,
+            modal: None,
+            frf: None,
+            critical_speeds: None,
+            response: None,
+            verification: None,
+        }
+    }
+
+    /// This document with the vibration sections filled in.
+    pub fn with_vibration(self, v: VibrationSections) -> ResultDocument {
+        ResultDocument {
+            modal: v.modal,
+            frf: v.frf,
+            critical_speeds: v.critical_speeds,
+            response: v.response,
+            verification: v.verification,
+            ..self
+        }
+    }
 }
 
-/// The objective at the points that matter. `gap` is the solver's relative distance to
-/// the certified optimum; the true optimum lies in [lower_bound, certified_optimum].
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct ObjectiveReport {
-    pub metric: MetricDto,
-    pub normalize: NormalizeDto,
-    pub force_weight: f64,
-    pub moment_weight: f64,
-    /// F_ref (N) and T_ref (N·m) divided by, 1 without normalisation.
-    pub force_reference: f64,
-    pub moment_reference: f64,
-    pub unbalanced: f64,
-    pub initial: f64,
-    pub optimized: f64,
-    pub certified_optimum: f64,
-    pub lower_bound: f64,
-    pub gap: f64,
-    pub certificate_iterations: usize,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// `balance`: Table 2, the objective and the solver report of one optimisation.
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct BalanceSection {
-    pub mode: ModeDto,
-    pub counterweights: Vec<CounterweightBounds>,
-    pub objective: ObjectiveReport,
-    pub solver: SolverReport,
-}
-
-/// One Table 3 cell group.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
-pub struct ComparisonRow {
-    pub cs_optimized: f64,
-    pub vs_optimized: f64,
-    /// (CS − VS)/CS·100; null where the CS value is zero.
-    pub diff_pct: Option<f64>,
-}
-
-/// `comparison` with `compare: true`: Table 3 per evaluation profile, and both
-/// optimisations in full.
-#[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct Comparison {
-    pub vs: BTreeMap<&'static str, ComparisonRow>,
-    pub cs: BTreeMap<&'static str, ComparisonRow>,
-    pub balance: PerProfile<BalanceSection>,
+    #[test]
+    fn a_reduction_is_signed_and_a_zero_baseline_gives_none() {
+        assert_eq!(reduction_pct(10.0, 2.0, 10.0), Some(80.0));
+        assert_eq!(reduction_pct(10.0, 15.0, 10.0), Some(-50.0));
+        assert_eq!(reduction_pct(0.0, 2.0, 10.0), None);
+        // Rounding noise of an exact zero, against its group's scale.
+        assert_eq!(reduction_pct(1e-13, 1e-14, 1.0), None);
+        assert_eq!(reduction_pct(1e-11, 1e-12, 1.0).map(f64::round), Some(90.0));
+    }
 }

@@ -1,5 +1,6 @@
 //! Errors of the vibration kernels. Each names the rejected value.
 
+use crate::domain::Dof;
 use thiserror::Error;
 
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -17,19 +18,13 @@ pub enum VibrationError {
         "the mass matrix M is singular or indefinite: smallest eigenvalue {min_eigenvalue} \
          (kg or kg·m²) along {dof}"
     )]
-    MassNotPositiveDefinite {
-        min_eigenvalue: f64,
-        dof: &'static str,
-    },
+    MassNotPositiveDefinite { min_eigenvalue: f64, dof: Dof },
     /// K must be positive semi-definite; a negative generalised eigenvalue means an
     /// unstable (negative-stiffness) direction.
     #[error(
         "the stiffness matrix K is indefinite: smallest ω² = {min_omega_sq} 1/s², mostly {dof}"
     )]
-    IndefiniteStiffness {
-        min_omega_sq: f64,
-        dof: &'static str,
-    },
+    IndefiniteStiffness { min_omega_sq: f64, dof: Dof },
     /// K φ = 0 for some φ ≠ 0: the mounts let the block move freely. `dof` is the degree of
     /// freedom holding most of the kinetic energy of the first such mode.
     #[error(
@@ -38,7 +33,7 @@ pub enum VibrationError {
     )]
     RigidBodyModeFree {
         count: usize,
-        dof: &'static str,
+        dof: Dof,
         shape: [f64; 6],
     },
     #[error("the symmetric eigen solver did not converge within {max_iter} iterations")]

@@ -2,16 +2,16 @@
 //! (SPEC §4, paper eqs. 21–29), solved directly so that any damping matrix is exact.
 
 use nalgebra::{Complex, Matrix6, SMatrix, Vector3};
-use serde::Serialize;
 use std::f64::consts::PI;
 
 use super::matrices::point_transform;
 use super::{Modal, System, VibrationError};
+use crate::domain::Output;
 
 type C64 = Complex<f64>;
 
 /// Linear frequency grid (SPEC default 0.5–100 Hz, 2000 points).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrequencyGrid {
     pub f_min_hz: f64,
     pub f_max_hz: f64,
@@ -53,27 +53,6 @@ impl FrequencyGrid {
         Ok((0..self.points)
             .map(|j| self.f_min_hz + step * j as f64)
             .collect())
-    }
-}
-
-/// Direction of a driving-point mobility.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Direction {
-    X,
-    Y,
-    Z,
-}
-
-impl Direction {
-    pub const ALL: [Direction; 3] = [Direction::X, Direction::Y, Direction::Z];
-
-    pub fn index(self) -> usize {
-        self as usize
-    }
-
-    /// The paper's output name: "Yx", "Yy", "Yz".
-    pub fn output_name(self) -> &'static str {
-        ["Yx", "Yy", "Yz"][self.index()]
     }
 }
 
@@ -135,27 +114,26 @@ pub fn refine_maximum(f: impl Fn(f64) -> f64, a: f64, b: f64, max_iter: usize) -
     (x, f(x))
 }
 
-/// One output curve over the grid.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FrfCurve {
-    /// "Yx", "Yy" or "Yz".
-    pub output: &'static str,
-    /// 20·log10(|Y| / (1 (m/s)/N)) (dB).
-    pub magnitude_db: Vec<f64>,
-    /// arg Y (deg, in (−180, 180]); the velocity leads the force by this angle.
-    pub phase_deg: Vec<f64>,
+/// One output's mobility over the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mobility {
+    pub output: Output,
+    /// Y(ω) ((m/s)/N) at each grid frequency; arg Y is the angle by which the velocity
+    /// leads the force.
+    pub values: Vec<Complex<f64>>,
 }
 
 /// A resonance peak of one output, refined between grid points.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct FrfPeak {
-    pub output: &'static str,
+    pub output: Output,
     pub frequency_hz: f64,
-    pub magnitude_db: f64,
+    /// |Y| at the peak ((m/s)/N).
+    pub magnitude: f64,
 }
 
 /// A row of the paper's Table 5.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ModalComparison {
     /// 1-based mode number.
     pub mode: usize,
@@ -168,37 +146,34 @@ pub struct ModalComparison {
 
 /// Contribution of one mode to one output by modal superposition (paper Fig. 7):
 /// Y_e^r(ω) = iω (eᵀTφ_r)² / (ω_r² − ω² + 2iζ_rω_rω).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ModeParticipation {
     pub mode: usize,
-    pub output: &'static str,
-    pub magnitude_db: Vec<f64>,
+    pub output: Output,
+    /// |Y_e^r| ((m/s)/N) at each grid frequency.
+    pub magnitude: Vec<f64>,
 }
 
-/// Full 6×6 mobility magnitudes at the centre of gravity, one matrix per grid frequency
-/// (dB re 1 SI unit: (m/s)/N, (m/s)/(N·m), (rad/s)/N, (rad/s)/(N·m)).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// Full 6×6 mobility magnitudes |iω H(ω)| at the centre of gravity, one matrix per grid
+/// frequency, in SI ((m/s)/N, (m/s)/(N·m), (rad/s)/N, (rad/s)/(N·m)).
+#[derive(Debug, Clone, PartialEq)]
 pub struct CogMobility {
-    pub magnitude_db: Vec<[[f64; 6]; 6]>,
+    pub magnitude: Vec<[[f64; 6]; 6]>,
 }
 
 /// FRF result (SPEC §4).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Frf {
     /// The driving point (m, relative to the centre of gravity).
     pub point: [f64; 3],
     pub frequencies_hz: Vec<f64>,
     /// Yx, Yy, Yz.
-    pub outputs: Vec<FrfCurve>,
+    pub outputs: Vec<Mobility>,
     pub cog: Option<CogMobility>,
     /// Peaks of all outputs, ascending in frequency.
     pub peaks: Vec<FrfPeak>,
     pub table: Vec<ModalComparison>,
     pub participation: Vec<ModeParticipation>,
-}
-
-fn db(magnitude: f64) -> f64 {
-    20.0 * magnitude.max(1e-300).log10()
 }
 
 /// Golden-section iterations for a peak: the bracket shrinks by 0.618 per step, 80 steps
@@ -213,7 +188,7 @@ pub fn frf(
     grid: &FrequencyGrid,
     full_matrix: bool,
     modal: &Modal,
-    participation_output: Direction,
+    participation_output: Output,
 ) -> Result<Frf, VibrationError> {
     if !point.iter().all(|v| v.is_finite()) {
         return Err(VibrationError::NonFinite {
@@ -223,16 +198,15 @@ pub fn frf(
     let frequencies_hz = grid.frequencies_hz()?;
     let n = frequencies_hz.len();
     let mut mags = vec![vec![0.0; n]; 3];
-    let mut outputs: Vec<FrfCurve> = Direction::ALL
+    let mut outputs: Vec<Mobility> = Output::ALL
         .iter()
-        .map(|d| FrfCurve {
-            output: d.output_name(),
-            magnitude_db: Vec::with_capacity(n),
-            phase_deg: Vec::with_capacity(n),
+        .map(|&output| Mobility {
+            output,
+            values: Vec::with_capacity(n),
         })
         .collect();
     let mut cog = full_matrix.then(|| CogMobility {
-        magnitude_db: Vec::with_capacity(n),
+        magnitude: Vec::with_capacity(n),
     });
     for (j, &f) in frequencies_hz.iter().enumerate() {
         let omega = 2.0 * PI * f;
@@ -240,8 +214,7 @@ pub fn frf(
             .ok_or(VibrationError::SingularDynamicStiffness { omega })?;
         for d in 0..3 {
             mags[d][j] = y[d].norm();
-            outputs[d].magnitude_db.push(db(y[d].norm()));
-            outputs[d].phase_deg.push(y[d].arg().to_degrees());
+            outputs[d].values.push(y[d]);
         }
         if let Some(cog) = cog.as_mut() {
             let h = receptance(system, omega)
@@ -249,20 +222,20 @@ pub fn frf(
             let mut m = [[0.0; 6]; 6];
             for (r, row) in m.iter_mut().enumerate() {
                 for (c, v) in row.iter_mut().enumerate() {
-                    *v = db(omega * h[(r, c)].norm());
+                    *v = omega * h[(r, c)].norm();
                 }
             }
-            cog.magnitude_db.push(m);
+            cog.magnitude.push(m);
         }
     }
     let mut peaks = Vec::new();
-    for dir in Direction::ALL {
-        let mag = &mags[dir.index()];
+    for output in Output::ALL {
+        let d = output.axis().index();
+        let mag = &mags[d];
         for j in 1..n - 1 {
             if mag[j] > mag[j - 1] && mag[j] >= mag[j + 1] {
                 let value = |f: f64| {
-                    point_mobility(system, &point, 2.0 * PI * f)
-                        .map_or(0.0, |y| y[dir.index()].norm())
+                    point_mobility(system, &point, 2.0 * PI * f).map_or(0.0, |y| y[d].norm())
                 };
                 let (f, m) = refine_maximum(
                     value,
@@ -271,9 +244,9 @@ pub fn frf(
                     PEAK_REFINE_ITER,
                 );
                 peaks.push(FrfPeak {
-                    output: dir.output_name(),
+                    output,
                     frequency_hz: f,
-                    magnitude_db: db(m),
+                    magnitude: m,
                 });
             }
         }
@@ -312,11 +285,11 @@ pub fn frf(
 pub(crate) fn modal_terms(
     point: &Vector3<f64>,
     modal: &Modal,
-    dir: Direction,
+    output: Output,
     omega: f64,
 ) -> Vec<C64> {
     let t = point_transform(point);
-    let row = t.row(dir.index());
+    let row = t.row(output.axis().index());
     modal
         .modes
         .iter()
@@ -336,23 +309,23 @@ fn participation(
     point: &Vector3<f64>,
     frequencies_hz: &[f64],
     modal: &Modal,
-    dir: Direction,
+    output: Output,
 ) -> Vec<ModeParticipation> {
     let mut out: Vec<ModeParticipation> = modal
         .modes
         .iter()
         .map(|m| ModeParticipation {
             mode: m.number,
-            output: dir.output_name(),
-            magnitude_db: Vec::with_capacity(frequencies_hz.len()),
+            output,
+            magnitude: Vec::with_capacity(frequencies_hz.len()),
         })
         .collect();
     for &f in frequencies_hz {
         for (p, term) in out
             .iter_mut()
-            .zip(modal_terms(point, modal, dir, 2.0 * PI * f))
+            .zip(modal_terms(point, modal, output, 2.0 * PI * f))
         {
-            p.magnitude_db.push(db(term.norm()));
+            p.magnitude.push(term.norm());
         }
     }
     out

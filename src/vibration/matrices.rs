@@ -2,8 +2,8 @@
 
 use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SymmetricEigen, Vector3, Vector6};
 
-use super::{DOF_NAMES, VibrationError};
-use crate::model::Block;
+use super::VibrationError;
+use crate::domain::{Block, Dof};
 
 /// Iteration cap of every symmetric eigen solve (a 6×6 converges in a few dozen sweeps).
 pub(crate) const EIGEN_MAX_ITER: usize = 1000;
@@ -74,7 +74,7 @@ fn check_non_negative(
     }
 }
 
-fn dominant_dof(m: &Matrix6<f64>, phi: &Vector6<f64>) -> &'static str {
+fn dominant_dof(m: &Matrix6<f64>, phi: &Vector6<f64>) -> Dof {
     let mphi = m * phi;
     let i = (0..6)
         .max_by(|&a, &b| {
@@ -83,7 +83,7 @@ fn dominant_dof(m: &Matrix6<f64>, phi: &Vector6<f64>) -> &'static str {
                 .total_cmp(&(phi[b] * mphi[b]).abs())
         })
         .unwrap_or(0);
-    DOF_NAMES[i]
+    Dof::ALL[i]
 }
 
 /// Solves K φ = ω² M φ by the Cholesky reduction L⁻¹KL⁻ᵀ q = ω² q, φ = L⁻ᵀq (M = LLᵀ).
@@ -95,13 +95,13 @@ pub(crate) fn generalised_eigen(
 ) -> Result<(Vector6<f64>, Matrix6<f64>), VibrationError> {
     let chol = Cholesky::new(*m).ok_or(VibrationError::MassNotPositiveDefinite {
         min_eigenvalue: f64::NAN,
-        dof: "x",
+        dof: Dof::X,
     })?;
     let l = chol.l();
     let linv = l.solve_lower_triangular(&Matrix6::identity()).ok_or(
         VibrationError::MassNotPositiveDefinite {
             min_eigenvalue: 0.0,
-            dof: "x",
+            dof: Dof::X,
         },
     )?;
     let reduced = linv * k * linv.transpose();
@@ -231,7 +231,7 @@ fn check_mass(m: &Matrix6<f64>) -> Result<(), VibrationError> {
     let min = eig.eigenvalues[i];
     let max = eig.eigenvalues.max();
     if min <= 1e-12 * max.abs() || max <= 0.0 {
-        let dof = DOF_NAMES[eig.eigenvectors.column(i).iamax()];
+        let dof = Dof::ALL[eig.eigenvectors.column(i).iamax()];
         return Err(VibrationError::MassNotPositiveDefinite {
             min_eigenvalue: min,
             dof,

@@ -1,14 +1,14 @@
 //! Modal analysis: K φ = ω² M φ (SPEC §4; SDOF view of each mode, paper eqs. 19–20).
 
 use nalgebra::{Matrix6, Vector6};
-use serde::Serialize;
 use std::f64::consts::PI;
 
 use super::matrices::generalised_eigen;
-use super::{DOF_NAMES, System, VibrationError};
+use super::{System, VibrationError};
+use crate::domain::Dof;
 
 /// One natural mode of the block on its mounts.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Mode {
     /// 1-based mode number, in ascending frequency.
     pub number: usize,
@@ -23,12 +23,12 @@ pub struct Mode {
     pub shape: [f64; 6],
     /// Kinetic energy share of each DOF, 100·φ_j (Mφ)_j / (φᵀMφ) (%); sums to 100.
     pub energy_pct: [f64; 6],
-    /// The DOF with the largest energy share: one of "x", "y", "z", "rx", "ry", "rz".
-    pub dominant: &'static str,
+    /// The DOF with the largest energy share.
+    pub dominant: Dof,
 }
 
 /// The six modes, sorted by frequency.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Modal {
     pub modes: Vec<Mode>,
 }
@@ -65,7 +65,7 @@ pub fn modal(system: &System) -> Result<Modal, VibrationError> {
             }
             let dominant = (0..6)
                 .max_by(|&a, &b| energy_pct[a].total_cmp(&energy_pct[b]))
-                .map_or("x", |j| DOF_NAMES[j]);
+                .map_or(Dof::X, |j| Dof::ALL[j]);
             let damping_ratio = if omega > 0.0 {
                 phi.dot(&(system.c * phi)) / (2.0 * omega)
             } else {

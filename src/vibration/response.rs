@@ -5,8 +5,9 @@
 //! [t_k, t_k+1], exp([[A h, B h, 0], [0, 0, I], [0, 0, 0]]) = [[Φ, Γ₁, Γ₂], [0, I, I], [0, 0, I]]
 //! and z_{k+1} = Φ z_k + (Γ₁ − Γ₂) F_k + Γ₂ F_{k+1}, exact up to rounding.
 
-use nalgebra::{Cholesky, Matrix6, SMatrix, SVector, Vector6};
+use nalgebra::{Cholesky, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
+use super::matrices::point_transform;
 use super::{System, VibrationError};
 
 pub type State = SVector<f64, 12>;
@@ -34,7 +35,7 @@ impl Discretised {
         }
         let chol = Cholesky::new(system.m).ok_or(VibrationError::MassNotPositiveDefinite {
             min_eigenvalue: f64::NAN,
-            dof: "x",
+            dof: crate::domain::Dof::X,
         })?;
         let minv = chol.inverse();
         let minv_k = minv * system.k;
@@ -117,4 +118,24 @@ pub fn simulate(
         out.push(z.into());
     }
     Ok(out)
+}
+
+/// The force each mount transmits to the ground at each state, f_i = k_i u_i + c_i u̇_i in
+/// the engine frame with u_i = δ + θ × r_i (N), per mount.
+pub fn mount_forces(system: &System, states: &[[f64; 12]]) -> Vec<Vec<Vector3<f64>>> {
+    system
+        .mounts
+        .iter()
+        .map(|mount| {
+            let t = point_transform(&mount.position);
+            states
+                .iter()
+                .map(|z| {
+                    let x = Vector6::from_column_slice(&z[..6]);
+                    let v = Vector6::from_column_slice(&z[6..]);
+                    mount.stiffness * (t * x) + mount.damping * (t * v)
+                })
+                .collect()
+        })
+        .collect()
 }

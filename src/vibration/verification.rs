@@ -7,40 +7,40 @@
 
 use nalgebra::{Complex, Vector6};
 use rustfft::FftPlanner;
-use serde::Serialize;
 use std::f64::consts::PI;
 
 use super::frf::dynamic_stiffness;
 use super::response::State;
 use super::{Discretised, Modal, System, VibrationError};
-use crate::units::MM_S_PER_M_S;
+use crate::domain::VerificationStart;
 
-/// Where the time integration of the verification starts.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case")]
+/// Where the time integration starts: from rest after `settle_s` (s) of integration, or
+/// from the periodic steady state (see [`VerificationStart`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Start {
-    /// From rest, integrated for `settle_s` before the window: the literal procedure,
-    /// which on a lightly damped block needs a long settle (≈ 69 s for the preset).
     Rest { settle_s: f64 },
-    /// From the periodic steady state of the discretised system: z₀ = (I − Φᴾ)⁻¹ d with
-    /// d the state after one period from rest and Φᴾ the one-period transition. Still a
-    /// pure time-domain result (no FRF), exact for the discretisation, with no transient
-    /// left to decay.
     PeriodicSteadyState,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+impl Start {
+    pub fn kind(self) -> VerificationStart {
+        match self {
+            Start::Rest { .. } => VerificationStart::Rest,
+            Start::PeriodicSteadyState => VerificationStart::PeriodicSteadyState,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
 pub struct Verification {
-    pub rpm: f64,
     pub start: Start,
     /// Time integrated from the start before the comparison window (s).
     pub settle_s: f64,
     /// The comparison window, a whole number of excitation periods (s).
     pub window_s: f64,
-    pub time_domain_rms_mm_s: [f64; 3],
-    pub harmonic_rms_mm_s: [f64; 3],
-    /// 100·(time − harmonic)/harmonic (%); 0 where both are 0.
-    pub diff_pct: [f64; 3],
+    /// RMS of the centre of gravity's velocities over the window (m/s).
+    pub time_domain_rms: [f64; 3],
+    pub harmonic_rms: [f64; 3],
 }
 
 /// Time for every mode's free vibration to decay by `ratio`: ln(1/ratio) / min_r ζ_r ω_r (s).
@@ -54,16 +54,16 @@ pub fn settling_time_s(modal: &Modal, ratio: f64) -> f64 {
     (1.0 / ratio).ln() / slowest
 }
 
-/// `period` holds one period T of the excitation at constant `rpm`, sampled at the
-/// discretisation's dt: T = period.len()·dt must be a whole number of revolutions 60/rpm
-/// (within dt/2). The system is integrated from rest for
+/// `period` holds one period T of the excitation at a constant crank speed of one
+/// revolution per `revolution_s` (s), sampled at the discretisation's dt: T =
+/// period.len()·dt must be a whole number of revolutions (within dt/2). The system is integrated from rest for
 /// `settle_s` plus a window of round(window_s/T) ≥ 1 periods, and the RMS over that window
 /// is compared with the harmonic solution.
 pub fn verification(
     system: &System,
     discretised: &Discretised,
     period: &[[f64; 6]],
-    rpm: f64,
+    revolution_s: f64,
     start: Start,
     window_s: f64,
 ) -> Result<Verification, VibrationError> {
@@ -77,8 +77,12 @@ pub fn verification(
         reason,
     };
     let dt = discretised.dt;
-    if !(rpm.is_finite() && rpm > 0.0) {
-        return Err(invalid("rpm", rpm, "must be finite and > 0"));
+    if !(revolution_s.is_finite() && revolution_s > 0.0) {
+        return Err(invalid(
+            "revolution_s",
+            revolution_s,
+            "must be finite and > 0",
+        ));
     }
     if !(settle_s.is_finite() && settle_s >= 0.0) {
         return Err(invalid("settle_s", settle_s, "must be finite and ≥ 0"));
@@ -94,13 +98,12 @@ pub fn verification(
         return Err(VibrationError::NonFiniteExcitation { index });
     }
     let t_period = np as f64 * dt;
-    let revolution = 60.0 / rpm;
-    let revolutions = (t_period / revolution).round();
-    if revolutions < 1.0 || (t_period - revolutions * revolution).abs() > 0.5 * dt {
+    let revolutions = (t_period / revolution_s).round();
+    if revolutions < 1.0 || (t_period - revolutions * revolution_s).abs() > 0.5 * dt {
         return Err(invalid(
             "period samples",
             np as f64,
-            "period.len()·dt must be a whole number of revolutions 60/rpm",
+            "period.len()·dt must be a whole number of revolutions",
         ));
     }
     let harmonic = harmonic_rms(system, period, t_period)?;
@@ -124,22 +127,12 @@ pub fn verification(
         let f1 = Vector6::from(period[(k + 1) % np]);
         z = discretised.step(&z, &f0, &f1);
     }
-    let time_rms = sum_sq.map(|s| (s / window_steps as f64).sqrt() * MM_S_PER_M_S);
-    let diff_pct = [0, 1, 2].map(|c| {
-        if harmonic[c] > 0.0 {
-            100.0 * (time_rms[c] - harmonic[c]) / harmonic[c]
-        } else {
-            0.0
-        }
-    });
     Ok(Verification {
-        rpm,
         start,
         settle_s: settle_steps as f64 * dt,
         window_s: window_steps as f64 * dt,
-        time_domain_rms_mm_s: time_rms,
-        harmonic_rms_mm_s: harmonic,
-        diff_pct,
+        time_domain_rms: sum_sq.map(|s| (s / window_steps as f64).sqrt()),
+        harmonic_rms: harmonic,
     })
 }
 
@@ -175,7 +168,7 @@ fn periodic_state(discretised: &Discretised, period: &[[f64; 6]]) -> Result<Stat
         })
 }
 
-/// RMS (mm/s) of the steady-state COG velocity under the periodic excitation `period`
+/// RMS (m/s) of the steady-state COG velocity under the periodic excitation `period`
 /// of duration `t_period`, summed over its DFT harmonics 1…N/2.
 fn harmonic_rms(
     system: &System,
@@ -210,5 +203,5 @@ fn harmonic_rms(
             *s += weight * (omega * x[c].norm()).powi(2);
         }
     }
-    Ok(sum_sq.map(|s| s.sqrt() * MM_S_PER_M_S))
+    Ok(sum_sq.map(f64::sqrt))
 }

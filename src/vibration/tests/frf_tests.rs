@@ -4,9 +4,10 @@ use nalgebra::{Complex, DMatrix, DVector, Vector3};
 use std::f64::consts::PI;
 
 use super::{coupled_block, preset_block, rel, symmetric_block};
+use crate::domain::Output;
+use crate::report::db;
 use crate::vibration::{
-    Direction, FrequencyGrid, System, VibrationError, frf, modal, point_mobility, receptance,
-    refine_maximum,
+    FrequencyGrid, System, VibrationError, frf, modal, point_mobility, receptance, refine_maximum,
 };
 
 /// Driving point of the FRF tests (m from the COG), off every symmetry plane so that
@@ -57,20 +58,16 @@ fn decoupled_translation_follows_the_sdof_formulas() {
         f_max_hz: 200.0,
         points: 400,
     };
-    let result = frf(
-        &system,
-        Vector3::zeros(),
-        &grid,
-        false,
-        &modal,
-        Direction::X,
-    )
-    .unwrap();
-    let peak = result.peaks.iter().find(|p| p.output == "Yx").unwrap();
+    let result = frf(&system, Vector3::zeros(), &grid, false, &modal, Output::Yx).unwrap();
+    let peak = result
+        .peaks
+        .iter()
+        .find(|p| p.output == Output::Yx)
+        .unwrap();
     // The peak is refined between grid points 0.5 Hz apart; the bracket's end tolerance
     // (1e-12) and the flat top (|Y| varies by ζ²-order) give ~1e-6 in frequency.
     assert!(rel(peak.frequency_hz, wn / (2.0 * PI)) < 1e-6);
-    assert!((peak.magnitude_db - 20.0 * (1.0 / c).log10()).abs() < 1e-9);
+    assert!((20.0 * peak.magnitude.log10() - 20.0 * (1.0 / c).log10()).abs() < 1e-9);
 }
 
 #[test]
@@ -114,7 +111,7 @@ fn assert_peaks_match_modes(system: &System) {
         &FrequencyGrid::default(),
         false,
         &modal,
-        Direction::X,
+        Output::Yx,
     )
     .unwrap();
     for row in &result.table {
@@ -151,11 +148,12 @@ fn modal_participation_sums_to_the_direct_frf_under_proportional_damping() {
     for f_hz in [5.0, 9.9, 30.0, 79.0] {
         let w = 2.0 * PI * f_hz;
         let direct = point_mobility(&system, &p, w).unwrap();
-        for dir in Direction::ALL {
+        for dir in Output::ALL {
             let sum: Complex<f64> = crate::vibration::frf::modal_terms(&p, &modal, dir, w)
                 .iter()
                 .sum();
-            assert!((sum - direct[dir.index()]).norm() < 1e-9 * direct[dir.index()].norm());
+            let d = direct[dir.axis().index()];
+            assert!((sum - d).norm() < 1e-9 * d.norm());
         }
     }
     let grid = FrequencyGrid {
@@ -163,13 +161,13 @@ fn modal_participation_sums_to_the_direct_frf_under_proportional_damping() {
         f_max_hz: 100.0,
         points: 50,
     };
-    let result = frf(&system, p, &grid, true, &modal, Direction::Y).unwrap();
+    let result = frf(&system, p, &grid, true, &modal, Output::Yy).unwrap();
     assert_eq!(result.participation.len(), 6);
     assert!(
         result
             .participation
             .iter()
-            .all(|m| m.output == "Yy" && m.magnitude_db.len() == 50)
+            .all(|m| m.output == Output::Yy && m.magnitude.len() == 50)
     );
 }
 
@@ -182,16 +180,16 @@ fn full_cog_matrix_is_reciprocal_and_contains_the_cog_driving_point() {
         f_max_hz: 90.0,
         points: 40,
     };
-    let at_cog = frf(&system, Vector3::zeros(), &grid, true, &modal, Direction::X).unwrap();
+    let at_cog = frf(&system, Vector3::zeros(), &grid, true, &modal, Output::Yx).unwrap();
     let cog = at_cog.cog.unwrap();
-    for (j, m) in cog.magnitude_db.iter().enumerate() {
+    for (j, m) in cog.magnitude.iter().enumerate() {
         for (axis, curve) in at_cog.outputs.iter().enumerate() {
-            assert!((m[axis][axis] - curve.magnitude_db[j]).abs() < 1e-9);
+            assert!((db(m[axis][axis]) - db(curve.values[j].norm())).abs() < 1e-9);
         }
         for (r, row) in m.iter().enumerate() {
             for (c, value) in row.iter().enumerate() {
                 // Maxwell–Betti: M, K, C symmetric ⇒ H(ω) symmetric.
-                assert!((value - m[c][r]).abs() < 1e-6);
+                assert!((db(*value) - db(m[c][r])).abs() < 1e-6);
             }
         }
     }
@@ -224,7 +222,7 @@ fn rejects_bad_grids_and_points() {
         },
     ];
     for grid in bad {
-        let err = frf(&system, point(), &grid, false, &modal, Direction::X).unwrap_err();
+        let err = frf(&system, point(), &grid, false, &modal, Output::Yx).unwrap_err();
         assert!(
             matches!(err, VibrationError::InvalidParameter { .. }),
             "{grid:?}"
@@ -236,7 +234,7 @@ fn rejects_bad_grids_and_points() {
         &FrequencyGrid::default(),
         false,
         &modal,
-        Direction::X,
+        Output::Yx,
     );
     assert!(matches!(err, Err(VibrationError::NonFinite { .. })));
 }

@@ -3,6 +3,7 @@
 use nalgebra::{Matrix6, Vector3};
 
 use super::{mount, preset_block, rel, symmetric_block};
+use crate::domain::Dof;
 use crate::vibration::{System, VibrationError, modal};
 
 /// Rounding of a 6×6 symmetric eigen solve: ~1e-15 relative; 1e-9 leaves ample room.
@@ -15,7 +16,7 @@ fn symmetric_layout_decouples_translations_into_sdof() {
     let block = symmetric_block([1200.0, 1900.0, 2600.0], [0.3, 0.2, 0.1]);
     let system = System::assemble(&block).unwrap();
     let modes = modal(&system).unwrap().modes;
-    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+    for (axis, name) in [Dof::X, Dof::Y, Dof::Z].iter().enumerate() {
         let k: f64 = block.mounts.iter().map(|m| m.stiffness[axis]).sum();
         let c: f64 = block.mounts.iter().map(|m| m.damping[axis]).sum();
         let mode = modes.iter().find(|m| m.dominant == *name).unwrap();
@@ -42,21 +43,24 @@ fn symmetric_layout_rotational_frequencies_are_sum_k_r2_over_i() {
     };
     let expected = [
         (
-            "rx",
+            Dof::Rx,
             sum(&|r, k| k.z * r.y * r.y + k.y * r.z * r.z) / block.inertia[(0, 0)],
         ),
         (
-            "ry",
+            Dof::Ry,
             sum(&|r, k| k.z * r.x * r.x + k.x * r.z * r.z) / block.inertia[(1, 1)],
         ),
         (
-            "rz",
+            Dof::Rz,
             sum(&|r, k| k.x * r.y * r.y + k.y * r.x * r.x) / block.inertia[(2, 2)],
         ),
     ];
     for (name, omega_sq) in expected {
         let mode = modes.iter().find(|m| m.dominant == name).unwrap();
-        assert!(rel(mode.omega_rad_s, omega_sq.sqrt()) < EIGEN_TOL, "{name}");
+        assert!(
+            rel(mode.omega_rad_s, omega_sq.sqrt()) < EIGEN_TOL,
+            "{name:?}"
+        );
     }
 }
 
@@ -82,7 +86,7 @@ fn stiffness_is_symmetric_and_transforms_with_the_mount_frame() {
     assert_eq!(turned.k, turned.k.transpose());
 }
 
-fn assemble_err(block: &crate::model::Block) -> VibrationError {
+fn assemble_err(block: &crate::domain::Block) -> VibrationError {
     System::assemble(block).unwrap_err()
 }
 
@@ -141,13 +145,13 @@ fn rejects_singular_or_indefinite_mass() {
     let mut block = preset_block();
     block.inertia[(0, 0)] = -1.0;
     assert!(matches!(assemble_err(&block),
-        VibrationError::MassNotPositiveDefinite { min_eigenvalue, dof: "rx" } if (min_eigenvalue + 1.0).abs() < 1e-12));
+        VibrationError::MassNotPositiveDefinite { min_eigenvalue, dof: Dof::Rx } if (min_eigenvalue + 1.0).abs() < 1e-12));
 
     let mut block = preset_block();
     block.inertia[(2, 2)] = 0.0;
     assert!(matches!(
         assemble_err(&block),
-        VibrationError::MassNotPositiveDefinite { dof: "rz", .. }
+        VibrationError::MassNotPositiveDefinite { dof: Dof::Rz, .. }
     ));
 }
 
@@ -159,7 +163,7 @@ fn rejects_a_rigid_body_mode_left_free_and_names_it() {
         assemble_err(&block),
         VibrationError::RigidBodyModeFree {
             count: 1,
-            dof: "x",
+            dof: Dof::X,
             ..
         }
     ));
@@ -177,7 +181,7 @@ fn rejects_a_rigid_body_mode_left_free_and_names_it() {
     match assemble_err(&block) {
         VibrationError::RigidBodyModeFree { count, dof, .. } => {
             assert_eq!(count, 3);
-            assert!(["rx", "ry", "rz"].contains(&dof));
+            assert!([Dof::Rx, Dof::Ry, Dof::Rz].contains(&dof));
         }
         other => panic!("unexpected {other:?}"),
     }
@@ -197,7 +201,7 @@ fn from_matrices_rejects_asymmetric_indefinite_and_non_finite() {
     k[(2, 2)] = -1e5;
     assert!(matches!(
         System::from_matrices(ok.m, k, ok.c),
-        Err(VibrationError::IndefiniteStiffness { dof: "z", .. })
+        Err(VibrationError::IndefiniteStiffness { dof: Dof::Z, .. })
     ));
 
     let mut c = ok.c;

@@ -12,7 +12,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::model::{Block, Mount};
+use crate::domain::{Block, Mount};
 use crate::units::{KG_MM2, MM, euler_zyx_deg};
 
 /// N/mm → N/m and N·s/mm → N·s/m.

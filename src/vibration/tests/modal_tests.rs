@@ -3,6 +3,7 @@
 use nalgebra::{Matrix3, Matrix6};
 
 use super::{coupled_block, preset_block, random_rotations, rel, rotated};
+use crate::domain::Dof;
 use crate::vibration::{System, modal};
 
 /// Rounding of the Cholesky reduction and the eigen solve, ~1e-14 relative.
@@ -27,10 +28,7 @@ fn shapes_are_m_orthonormal_and_diagonalise_k() {
         for mode in &modal.modes {
             let total: f64 = mode.energy_pct.iter().sum();
             assert!((total - 100.0).abs() < TOL, "row sums to {total}");
-            let dominant = crate::vibration::DOF_NAMES
-                .iter()
-                .position(|d| *d == mode.dominant)
-                .unwrap();
+            let dominant = mode.dominant.index();
             assert!(
                 mode.energy_pct
                     .iter()
@@ -84,7 +82,7 @@ fn preset_frequencies_are_those_of_the_closed_forms() {
     // rigid-body model of SPEC §4 gives rx, ry, rz, then the triple translation.
     let modal = modal(&System::assemble(&preset_block()).unwrap()).unwrap();
     let names: Vec<_> = modal.modes.iter().map(|m| m.dominant).collect();
-    assert_eq!(&names[..3], &["rx", "ry", "rz"]);
+    assert_eq!(&names[..3], &[Dof::Rx, Dof::Ry, Dof::Rz]);
     let f: Vec<f64> = modal.frequencies_hz();
     let two_pi = 2.0 * std::f64::consts::PI;
     let k = 4.0 * 1.9e6;
@@ -103,7 +101,7 @@ mod random_layouts {
     use nalgebra::{Matrix6, Rotation3, Vector3};
     use proptest::prelude::*;
 
-    use crate::model::Block;
+    use crate::domain::Block;
     use crate::vibration::tests::{diagonal_inertia, mount, rel, rotated};
     use crate::vibration::{System, modal};
 

@@ -5,8 +5,8 @@ use std::f64::consts::PI;
 
 use super::{coupled_block, preset_block, rel, symmetric_block};
 use crate::vibration::{
-    Discretised, Start, SummaryOptions, System, VibrationError, modal, reduction_pct,
-    response_summary, settling_time_s, simulate, verification,
+    ChannelStats, Discretised, SpectrumOptions, Start, System, VibrationError, amplitude_spectrum,
+    modal, mount_forces, settling_time_s, simulate, verification,
 };
 
 /// A rotating unbalance m·e·ω² at `point` (m from the COG) plus a second-order x force,
@@ -55,28 +55,22 @@ fn sdof_harmonic_force_converges_to_the_analytic_steady_state() {
             .all(|z| z[1].abs() < 1e-15 && z[3].abs() < 1e-15)
     );
 
-    // The summary sees the same steady state: one spectral line at 50 Hz of amplitude
-    // ω X (mm/s) over a window of whole periods that falls on a bin.
-    let options = SummaryOptions {
-        steady_window_s: 0.2,
-        max_points: 500,
-        ..SummaryOptions::default()
+    // The spectrum sees the same steady state: one line at 50 Hz of amplitude ω X (m/s)
+    // over a window of whole periods that falls on a bin.
+    let vx: Vec<f64> = states.iter().map(|z| z[6]).collect();
+    let options = SpectrumOptions {
+        window_s: 0.2,
+        max_hz: 200.0,
+        peaks: 5,
     };
-    let summary = response_summary(&system, &states, dt, &options).unwrap();
-    let peak = summary
-        .spectrum
-        .peaks
-        .iter()
-        .find(|p| p.output == "Yx")
-        .unwrap();
+    let spectrum = amplitude_spectrum(&vx, dt, &options);
+    let peak = spectrum.peaks[0];
     assert!((peak.frequency_hz - 50.0).abs() < 1e-6);
-    assert!(rel(peak.amplitude_mm_s, w * amplitude * 1e3) < 1e-3);
-    assert!(summary.traces.time_s.len() <= 500);
-    assert_eq!(
-        summary.traces.velocity_mm_s[0].len(),
-        summary.traces.time_s.len()
-    );
-    assert!(summary.velocity_mm_s[0].peak >= summary.velocity_mm_s[0].rms);
+    assert!(rel(peak.amplitude, w * amplitude) < 1e-3);
+    assert!((spectrum.window_s - 0.2).abs() < 1e-12);
+    assert_eq!(spectrum.frequencies_hz.len(), spectrum.amplitude.len());
+    let stats = ChannelStats::of(vx.iter().copied());
+    assert!(stats.peak >= stats.rms);
 }
 
 #[test]
@@ -115,12 +109,20 @@ fn mount_forces_balance_the_spring_and_damper_wrench() {
             z
         })
         .collect();
-    let summary = response_summary(&system, &states, dt, &SummaryOptions::default()).unwrap();
+    let forces = mount_forces(&system, &states);
+    assert_eq!(forces.len(), 4);
     let (k, c) = (1.9e6, 100.0);
-    for mount in &summary.mount_forces {
+    for mount in &forces {
         let expected = amp * (k * k + (c * w).powi(2)).sqrt() / 2f64.sqrt();
-        assert!(rel(mount.magnitude_n.rms, expected) < 1e-9);
-        assert!(mount.component_rms_n[0] < 1e-9 && mount.component_rms_n[2] < 1e-9);
+        assert!(
+            rel(
+                ChannelStats::of(mount.iter().map(|f| f.norm())).rms,
+                expected
+            ) < 1e-9
+        );
+        for axis in [0, 2] {
+            assert!(ChannelStats::of(mount.iter().map(|f| f[axis])).rms < 1e-9);
+        }
     }
     let z = states[7];
     let wrench = system.k * Vector6::from_column_slice(&z[..6])
@@ -157,32 +159,43 @@ fn verification_matches_the_harmonic_solution_on_the_preset_at_2000_rpm() {
         .map(|i| unbalance_wrench(i as f64 * dt, omega, &point))
         .collect();
     let d = Discretised::new(&system, dt).unwrap();
+    let revolution = 60.0 / rpm;
     let v = verification(
         &system,
         &d,
         &period,
-        rpm,
+        revolution,
         Start::Rest { settle_s: settle },
         1.5,
     )
     .unwrap();
     assert!((v.window_s - 1.5).abs() < 1e-9);
-    for c in 0..3 {
-        assert!(v.diff_pct[c].abs() < 0.5, "{v:?}");
+    let diff_pct = |v: &crate::vibration::Verification, c: usize| {
+        100.0 * (v.time_domain_rms[c] - v.harmonic_rms[c]) / v.harmonic_rms[c]
+    };
+    for c in 0..2 {
+        assert!(diff_pct(&v, c).abs() < 0.5, "{v:?}");
     }
     // Fz = 0 and the moments' z-coupling vanish in the preset: Yz is zero both ways.
-    assert!(v.harmonic_rms_mm_s[2] < 1e-9 && v.time_domain_rms_mm_s[2] < 1e-9);
-    assert!(v.harmonic_rms_mm_s[0] > 0.1);
+    assert!(v.harmonic_rms[2] < 1e-12 && v.time_domain_rms[2] < 1e-12);
+    assert!(v.harmonic_rms[0] > 1e-4);
     // The periodic steady state of the discretised system is where the 69 s settle is
     // heading: the same RMS to the 1e-3 transient left after it (in quadrature, 1e-6).
-    let p = verification(&system, &d, &period, rpm, Start::PeriodicSteadyState, 1.5).unwrap();
+    let p = verification(
+        &system,
+        &d,
+        &period,
+        revolution,
+        Start::PeriodicSteadyState,
+        1.5,
+    )
+    .unwrap();
     for c in 0..2 {
         assert!(
-            (p.time_domain_rms_mm_s[c] - v.time_domain_rms_mm_s[c]).abs()
-                < 1e-5 * v.time_domain_rms_mm_s[c],
+            (p.time_domain_rms[c] - v.time_domain_rms[c]).abs() < 1e-5 * v.time_domain_rms[c],
             "{p:?} vs {v:?}"
         );
-        assert!(p.diff_pct[c].abs() < 0.5);
+        assert!(diff_pct(&p, c).abs() < 0.5);
     }
     assert_eq!(p.settle_s, 0.0);
 }
@@ -210,7 +223,7 @@ fn rejects_bad_time_response_input() {
             &system,
             &d,
             &period,
-            2000.0,
+            0.03,
             Start::Rest { settle_s: 1.0 },
             1.0
         ),
@@ -222,7 +235,7 @@ fn rejects_bad_time_response_input() {
             &system,
             &d,
             &period,
-            2000.0,
+            0.03,
             Start::Rest { settle_s: -1.0 },
             1.0
         ),
@@ -240,80 +253,9 @@ fn rejects_bad_time_response_input() {
             Start::Rest { settle_s: 1.0 },
             1.0
         ),
-        Err(VibrationError::InvalidParameter { name: "rpm", .. })
+        Err(VibrationError::InvalidParameter {
+            name: "revolution_s",
+            ..
+        })
     ));
-    let states = vec![[0.0; 12]; 10];
-    let options = SummaryOptions {
-        max_points: 1,
-        ..SummaryOptions::default()
-    };
-    assert!(response_summary(&system, &states, 1e-4, &options).is_err());
-    assert_eq!(reduction_pct(10.0, 2.0), Some(80.0));
-    assert_eq!(reduction_pct(0.0, 2.0), None);
-}
-
-#[test]
-fn cases_report_reductions_against_the_first_by_linearity() {
-    // The response is linear in F: a "balanced" excitation of 0.2·F reduces every RMS by
-    // exactly 80 % (to rounding).
-    let system = System::assemble(&coupled_block()).unwrap();
-    let d = Discretised::new(&system, 1e-4).unwrap();
-    let omega = 2.0 * PI * 30.0;
-    let point = Vector3::new(0.1, -0.05, 0.08);
-    let full: Vec<[f64; 6]> = (0..5000)
-        .map(|i| unbalance_wrench(i as f64 * 1e-4, omega, &point))
-        .collect();
-    let scaled: Vec<[f64; 6]> = full.iter().map(|f| f.map(|v| 0.2 * v)).collect();
-    let options = SummaryOptions {
-        steady_window_s: 0.2,
-        ..SummaryOptions::default()
-    };
-    let cases = crate::vibration::response_cases(
-        &system,
-        &d,
-        &[("unbalanced", &full), ("balanced", &scaled)],
-        &options,
-    )
-    .unwrap();
-    assert!(cases[0].reduction.is_none());
-    let reduction = cases[1].reduction.as_ref().unwrap();
-    let all = reduction
-        .velocity_pct
-        .iter()
-        .chain(&reduction.angular_velocity_pct)
-        .chain(&reduction.mount_force_pct);
-    for pct in all {
-        assert!((pct.unwrap() - 80.0).abs() < 1e-9);
-    }
-    assert_eq!(cases[1].summary.mount_forces.len(), 4);
-}
-
-#[test]
-fn rejects_bad_summary_options() {
-    let system = System::assemble(&preset_block()).unwrap();
-    let states = vec![[0.0; 12]; 10];
-    let bad = [
-        (
-            1e-4,
-            SummaryOptions {
-                steady_window_s: 0.0,
-                ..SummaryOptions::default()
-            },
-        ),
-        (
-            1e-4,
-            SummaryOptions {
-                steady_window_s: f64::NAN,
-                ..SummaryOptions::default()
-            },
-        ),
-        (0.0, SummaryOptions::default()),
-    ];
-    for (dt, options) in bad {
-        assert!(matches!(
-            response_summary(&system, &states, dt, &options),
-            Err(VibrationError::InvalidParameter { .. })
-        ));
-    }
-    assert!(response_summary(&system, &states[..1], 1e-4, &SummaryOptions::default()).is_err());
 }

@@ -1,0 +1,148 @@
+//! From the posted JSON to a [`JobDocument`]: preset resolution by JSON merge patch
+//! (RFC 7396), typed deserialisation with the failing field's path.
+
+use super::error::{ValidationError, Violation};
+use super::presets;
+use super::wire::JobDocument;
+use serde_json::Value;
+
+/// JSON text as a value; a syntax error is a violation of the whole document.
+pub fn parse_json(text: &str) -> Result<Value, ValidationError> {
+    serde_json::from_str(text)
+        .map_err(|e| ValidationError::single("", format!("malformed JSON: {e}")))
+}
+
+/// A document with `"preset": NAME` is the preset with the rest of the document merged
+/// over it as a JSON merge patch: objects merge key by key, any other value (arrays
+/// included) replaces. **Decision:** `null` is rejected rather than deleting a key (RFC
+/// 7396): deleting a preset value only ever yields a default or a missing field, and a
+/// null where a number belongs is far more often a client bug.
+pub fn resolve(mut value: Value) -> Result<JobDocument, ValidationError> {
+    let mut nulls = Vec::new();
+    find_nulls(&value, &mut String::new(), &mut nulls);
+    if !nulls.is_empty() {
+        return Err(ValidationError {
+            violations: nulls
+                .into_iter()
+                .map(|pointer| Violation {
+                    pointer,
+                    message: "null is not allowed: omit the field to keep the preset's or the default value".into(),
+                    rule: None,
+                })
+                .collect(),
+        });
+    }
+    let Some(object) = value.as_object_mut() else {
+        return Err(ValidationError::single(
+            "",
+            "a job document must be a JSON object",
+        ));
+    };
+    let merged = match object.remove("preset") {
+        None | Some(Value::Null) => value,
+        Some(Value::String(name)) => {
+            let text = presets::preset(&name).ok_or_else(|| {
+                ValidationError::single(
+                    "/preset",
+                    format!(
+                        "unknown preset '{name}'; known presets: {}",
+                        presets::NAMES.join(", ")
+                    ),
+                )
+            })?;
+            let mut base = preset_value(&name, text);
+            merge_patch(&mut base, value);
+            base
+        }
+        Some(_) => {
+            return Err(ValidationError::single(
+                "/preset",
+                "must be a preset name (string)",
+            ));
+        }
+    };
+    serde_path_to_error::deserialize(merged)
+        .map_err(|e| ValidationError::single(json_pointer(e.path()), e.inner().to_string()))
+}
+
+fn find_nulls(value: &Value, at: &mut String, out: &mut Vec<String>) {
+    let len = at.len();
+    match value {
+        Value::Null => out.push(at.clone()),
+        Value::Array(items) => {
+            for (i, v) in items.iter().enumerate() {
+                at.push_str(&format!("/{i}"));
+                find_nulls(v, at, out);
+                at.truncate(len);
+            }
+        }
+        Value::Object(map) => {
+            for (k, v) in map {
+                at.push('/');
+                at.push_str(&k.replace('~', "~0").replace('/', "~1"));
+                find_nulls(v, at, out);
+                at.truncate(len);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// A preset's parsed document, parsed once per process.
+fn preset_value(name: &str, text: &str) -> Value {
+    static PAPER: std::sync::OnceLock<Value> = std::sync::OnceLock::new();
+    let parse = || serde_json::from_str(text).expect("embedded presets are valid JSON");
+    match name {
+        "paper" => PAPER.get_or_init(parse).clone(),
+        _ => parse(),
+    }
+}
+
+/// RFC 7396 JSON merge patch.
+pub fn merge_patch(target: &mut Value, patch: Value) {
+    match patch {
+        Value::Object(fields) => {
+            if !target.is_object() {
+                *target = Value::Object(Default::default());
+            }
+            let map = target.as_object_mut().expect("made an object above");
+            for (key, value) in fields {
+                if value.is_null() {
+                    map.remove(&key);
+                } else {
+                    merge_patch(map.entry(key).or_insert(Value::Null), value);
+                }
+            }
+        }
+        other => *target = other,
+    }
+}
+
+fn json_pointer(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for segment in path.iter() {
+        match segment {
+            Segment::Seq { index } => out.push_str(&format!("/{index}")),
+            Segment::Map { key } => {
+                out.push_str(&format!("/{}", key.replace('~', "~0").replace('/', "~1")))
+            }
+            Segment::Enum { variant } => out.push_str(&format!("/{variant}")),
+            Segment::Unknown => {}
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn merge_patch_follows_rfc7396() {
+        let mut target = json!({"a": {"b": 1, "c": 2}, "d": [1, 2]});
+        merge_patch(&mut target, json!({"a": {"b": null, "e": 3}, "d": [9]}));
+        assert_eq!(target, json!({"a": {"c": 2, "e": 3}, "d": [9]}));
+    }
+}

@@ -1,0 +1,78 @@
+//! `/speeds/cs` and `/balance`: the constant-speed profile and the optimisation settings.
+
+use super::super::error::{Checker, Rule};
+use super::super::wire::*;
+use super::Limits;
+use crate::domain::*;
+use crate::units::rpm_to_rad_s;
+
+pub(super) fn check_cs(ck: &mut Checker, v: &CsDto) -> SpeedProfile {
+    let ok =
+        ck.positive("/speeds/cs/rpm", v.rpm) & ck.positive("/speeds/cs/revolutions", v.revolutions);
+    SpeedProfile::Constant {
+        omega: rpm_to_rad_s(v.rpm),
+        duration: if ok {
+            v.revolutions * 60.0 / v.rpm
+        } else {
+            0.0
+        },
+    }
+}
+
+pub(super) fn check_balance(ck: &mut Checker, b: &BalanceDto, limits: &Limits) -> BalanceSettings {
+    let o = &b.objective;
+    let weights_ok = ck.non_negative("/balance/objective/force_weight", o.force_weight)
+        & ck.non_negative("/balance/objective/moment_weight", o.moment_weight);
+    if weights_ok && o.force_weight + o.moment_weight <= 0.0 {
+        ck.cross(
+            Rule::WeightsNotBothZero,
+            "/balance/objective",
+            "force_weight + moment_weight must be > 0: with both zero the objective is constant",
+        );
+    }
+    let max_iters = b.max_iters.unwrap_or(SolverBudget::default_iters(b.solver));
+    if max_iters == 0 || max_iters > limits.max_iters {
+        ck.fail(
+            "/balance/max_iters",
+            format!(
+                "must be in 1..={} (the iteration cap), got {max_iters}",
+                limits.max_iters
+            ),
+        );
+    }
+    let tolerance = b.tolerance.unwrap_or(DEFAULT_TOLERANCE);
+    if ck.finite("/balance/tolerance", tolerance) && tolerance < 0.0 {
+        ck.fail(
+            "/balance/tolerance",
+            format!("must be >= 0, got {tolerance}"),
+        );
+    }
+    let swarm_size = b.swarm_size.unwrap_or(DEFAULT_SWARM_SIZE);
+    if !(2..=limits.max_swarm).contains(&swarm_size) {
+        ck.fail(
+            "/balance/swarm_size",
+            format!(
+                "must be in 2..={} (the swarm cap), got {swarm_size}",
+                limits.max_swarm
+            ),
+        );
+    }
+    BalanceSettings {
+        mode: b.mode,
+        solver: b.solver,
+        objective: ObjectiveSettings {
+            metric: o.metric,
+            normalize: o.normalize,
+            force_weight: o.force_weight,
+            moment_weight: o.moment_weight,
+        },
+        compare: b.compare,
+        budget: SolverBudget {
+            max_iters,
+            tolerance,
+            swarm_size,
+            seed: b.seed,
+            polish: b.polish,
+        },
+    }
+}

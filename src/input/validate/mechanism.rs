@@ -1,0 +1,258 @@
+//! `/mechanism` and `/counterweights`: the four-bar (a Grashof crank-rocker), its links,
+//! the layout of the two mechanisms, and the counterweights on them.
+
+use super::super::error::{Checker, Rule};
+use super::super::wire::*;
+use super::Limits;
+use crate::domain::*;
+use crate::units::{KG_MM2, MM, euler_zyx_deg, sin_cos_deg};
+
+fn check_link(ck: &mut Checker, name: &str, l: &LinkDto) -> LinkBody {
+    let at = format!("/mechanism/links/{name}");
+    ck.positive(&format!("{at}/mass_kg"), l.mass_kg);
+    ck.finite_all(&format!("{at}/cog_mm"), &l.cog_mm);
+    ck.non_negative(&format!("{at}/inertia_kg_mm2"), l.inertia_kg_mm2);
+    LinkBody {
+        mass: l.mass_kg,
+        cog: [l.cog_mm[0] * MM, l.cog_mm[1] * MM],
+        inertia: l.inertia_kg_mm2 * KG_MM2,
+    }
+}
+
+/// The crank turns fully iff |O4 − A| stays within [|b − c|, b + c] for every crank
+/// angle: a + d < b + c and d − a > |b − c|. Those are the three inequalities
+/// "crank plus any other link is shorter than the remaining two", i.e. Grashof with the
+/// crank as the shortest link. Strict, so the coupler and rocker never fold flat.
+fn check_grashof(ck: &mut Checker, m: &MechanismDto) {
+    let (a, b, c, d) = (m.crank_mm, m.coupler_mm, m.rocker_joint_mm, m.ground_mm);
+    let rules = [
+        ("ground_mm", d, "coupler_mm", b, "rocker_joint_mm", c),
+        ("coupler_mm", b, "ground_mm", d, "rocker_joint_mm", c),
+        ("rocker_joint_mm", c, "ground_mm", d, "coupler_mm", b),
+    ];
+    for (xn, x, pn, p, qn, q) in rules {
+        if a + x >= p + q {
+            ck.cross(
+                Rule::Grashof,
+                format!("/mechanism/{xn}"),
+                format!(
+                    "not a Grashof crank-rocker, the crank cannot make a full turn: \
+                     crank_mm + {xn} < {pn} + {qn} fails ({a} + {x} = {} >= {p} + {q} = {})",
+                    a + x,
+                    p + q
+                ),
+            );
+        }
+    }
+}
+
+pub(super) fn check_mechanism(ck: &mut Checker, m: &MechanismDto) -> Mechanism {
+    let mut lengths_ok = true;
+    for (name, v) in [
+        ("crank_mm", m.crank_mm),
+        ("coupler_mm", m.coupler_mm),
+        ("rocker_mm", m.rocker_mm),
+        ("rocker_joint_mm", m.rocker_joint_mm),
+        ("ground_mm", m.ground_mm),
+    ] {
+        lengths_ok &= ck.positive(&format!("/mechanism/{name}"), v);
+    }
+    ck.non_negative("/mechanism/plane_spacing_mm", m.plane_spacing_mm);
+    if lengths_ok {
+        check_grashof(ck, m);
+        if m.rocker_joint_mm > m.rocker_mm {
+            ck.cross(
+                Rule::CouplerJointOnRocker,
+                "/mechanism/rocker_joint_mm",
+                format!(
+                    "the coupler joint must lie on the rocker arm: rocker_joint_mm ({}) <= rocker_mm ({})",
+                    m.rocker_joint_mm, m.rocker_mm
+                ),
+            );
+        }
+    }
+    ck.finite_all("/mechanism/orientation_deg", &m.orientation_deg);
+    let crank = check_link(ck, "crank", &m.links.crank);
+    let coupler = check_link(ck, "coupler", &m.links.coupler);
+    let rocker = check_link(ck, "rocker", &m.links.rocker);
+    let placements = check_layout(ck, m);
+    Mechanism {
+        linkage: Linkage {
+            crank: m.crank_mm * MM,
+            coupler: m.coupler_mm * MM,
+            rocker_joint: m.rocker_joint_mm * MM,
+            ground: m.ground_mm * MM,
+            branch: m.branch,
+        },
+        crank,
+        coupler,
+        rocker,
+        orientation: euler_zyx_deg(m.orientation_deg),
+        placements,
+    }
+}
+
+fn check_layout(ck: &mut Checker, m: &MechanismDto) -> [Placement; 2] {
+    let h = m.plane_spacing_mm / 2.0 * MM;
+    let d = m.ground_mm * MM;
+    let placement = |origin_x: f64, rotation: f64, mirror: bool, z: f64, phase: f64| Placement {
+        origin: [origin_x, 0.0],
+        rotation,
+        mirror,
+        planes: LinkPlanes::uniform(z),
+        phase,
+    };
+    match &m.layout {
+        LayoutDto::Preset(LayoutPreset::Twin180) => [
+            placement(-d / 2.0, 0.0, false, h, 0.0),
+            placement(-d / 2.0, 0.0, false, -h, 180.0),
+        ],
+        LayoutDto::Preset(LayoutPreset::Mirrored) => [
+            placement(-d / 2.0, 0.0, false, h, 0.0),
+            placement(d / 2.0, 180.0, true, -h, 0.0),
+        ],
+        LayoutDto::Placements(list) => {
+            if list.len() != 2 {
+                ck.fail(
+                    "/mechanism/layout",
+                    format!(
+                        "a custom layout is a list of exactly two placements, got {}",
+                        list.len()
+                    ),
+                );
+            }
+            let mut out = [placement(0.0, 0.0, false, 0.0, 0.0); 2];
+            for (k, p) in list.iter().take(2).enumerate() {
+                let at = format!("/mechanism/layout/{k}");
+                ck.finite_all(&format!("{at}/origin_mm"), &p.origin_mm);
+                ck.finite(&format!("{at}/rotation_deg"), p.rotation_deg);
+                ck.finite(&format!("{at}/phase_deg"), p.phase_deg);
+                let planes = match p.z_mm {
+                    PlanesDto::Uniform(z) => {
+                        ck.finite(&format!("{at}/z_mm"), z);
+                        LinkPlanes::uniform(z * MM)
+                    }
+                    PlanesDto::PerLink {
+                        crank,
+                        coupler,
+                        rocker,
+                    } => {
+                        ck.finite_all(&format!("{at}/z_mm"), &[crank, coupler, rocker]);
+                        LinkPlanes {
+                            crank: crank * MM,
+                            coupler: coupler * MM,
+                            rocker: rocker * MM,
+                        }
+                    }
+                };
+                out[k] = Placement {
+                    origin: [p.origin_mm[0] * MM, p.origin_mm[1] * MM],
+                    rotation: p.rotation_deg,
+                    mirror: p.mirror,
+                    planes,
+                    phase: p.phase_deg,
+                };
+            }
+            out
+        }
+    }
+    .map(|p| Placement {
+        // Angles travel in degrees up to here so that quarter turns stay exact.
+        rotation: p.rotation.to_radians(),
+        phase: p.phase.to_radians(),
+        ..p
+    })
+}
+
+pub(super) fn check_counterweights(
+    ck: &mut Checker,
+    list: &[CounterweightDto],
+    m: &MechanismDto,
+    limits: &Limits,
+) -> Vec<Counterweight> {
+    let cap = limits.max_counterweights.min(MAX_COUNTERWEIGHTS);
+    if list.len() > cap {
+        ck.fail(
+            "/counterweights",
+            format!("at most {} counterweights per job, got {}", cap, list.len()),
+        );
+    }
+    let mut seen = std::collections::HashSet::new();
+    list.iter()
+        .enumerate()
+        .map(|(k, w)| {
+            let at = format!("/counterweights/{k}");
+            if w.name.trim().is_empty() {
+                ck.fail(format!("{at}/name"), "must not be empty");
+            } else if !seen.insert(w.name.as_str()) {
+                ck.cross(Rule::UniqueNames, format!("{at}/name"), format!("duplicate counterweight name '{}'", w.name));
+            }
+            if w.mechanism != 1 && w.mechanism != 2 {
+                ck.fail(
+                    format!("{at}/mechanism"),
+                    format!("unknown mechanism {}: must be 1 or 2", w.mechanism),
+                );
+            }
+            let link = w.link;
+            if ck.positive(&format!("{at}/radius_mm"), w.radius_mm)
+                && link == Link::Rocker
+                && w.radius_mm > m.rocker_mm
+            {
+                ck.cross(
+                    Rule::CounterweightOnRocker,
+                    format!("{at}/radius_mm"),
+                    format!(
+                        "a counterweight on the rocker must sit on its arm: radius_mm ({}) <= rocker_mm ({})",
+                        w.radius_mm, m.rocker_mm
+                    ),
+                );
+            }
+            ck.finite(&format!("{at}/angle_deg"), w.angle_deg);
+            let bounds_finite = ck.finite(&format!("{at}/min_kg"), w.min_kg)
+                & ck.finite(&format!("{at}/initial_kg"), w.initial_kg)
+                & ck.finite(&format!("{at}/max_kg"), w.max_kg);
+            if bounds_finite {
+                if w.min_kg < 0.0 {
+                    ck.fail(format!("{at}/min_kg"), format!("must be >= 0, got {}", w.min_kg));
+                }
+                if w.initial_kg < w.min_kg {
+                    ck.cross(
+                        Rule::BoundsOrder,
+                        format!("{at}/initial_kg"),
+                        format!("bounds must satisfy min_kg <= initial_kg: {} < {}", w.initial_kg, w.min_kg),
+                    );
+                }
+                if w.initial_kg > w.max_kg {
+                    ck.cross(
+                        Rule::BoundsOrder,
+                        format!("{at}/initial_kg"),
+                        format!("bounds must satisfy initial_kg <= max_kg: {} > {}", w.initial_kg, w.max_kg),
+                    );
+                }
+                if w.min_kg > w.max_kg {
+                    ck.cross(
+                        Rule::BoundsOrder,
+                        format!("{at}/max_kg"),
+                        format!("bounds must satisfy min_kg <= max_kg: {} < {}", w.max_kg, w.min_kg),
+                    );
+                }
+            }
+            let mass = w.mass_kg.unwrap_or(w.initial_kg);
+            if w.mass_kg.is_some() {
+                ck.non_negative(&format!("{at}/mass_kg"), mass);
+            }
+            let (s, c) = sin_cos_deg(w.angle_deg);
+            let r = w.radius_mm * MM;
+            Counterweight {
+                name: w.name.clone(),
+                mechanism: (w.mechanism.clamp(1, 2) - 1) as usize,
+                link,
+                position: [r * c, r * s],
+                min: w.min_kg,
+                initial: w.initial_kg,
+                max: w.max_kg,
+                mass,
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,89 @@
+//! Wire → domain: every rule of SPEC §1–4 checked, all violations collected, units
+//! converted to SI. Rules on one field are the ranges the JSON Schema states as well;
+//! rules between fields carry a [`Rule`].
+
+mod analysis;
+mod balance;
+mod engine;
+mod mechanism;
+
+use super::error::{Checker, Rule, ValidationError};
+use super::wire::JobDocument;
+pub use crate::domain::Limits;
+use crate::domain::{BalanceSettings, Job, JobKind};
+
+/// Every section of a document in SI. A kind takes the sections it runs on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Validated {
+    pub kind: JobKind,
+    pub job: Job,
+    pub balance: BalanceSettings,
+}
+
+/// Checks every section of `doc` against SPEC's rules and the server's `limits`.
+pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, ValidationError> {
+    let mut ck = Checker::default();
+    let block = engine::check_engine(&mut ck, &doc.engine);
+    let mechanism = mechanism::check_mechanism(&mut ck, &doc.mechanism);
+    let counterweights =
+        mechanism::check_counterweights(&mut ck, &doc.counterweights, &doc.mechanism, limits);
+    let sample_rate = doc.sample_rate_hz;
+    ck.positive("/sample_rate_hz", sample_rate);
+    let vs = analysis::ramp(&mut ck, "/speeds/vs", &doc.speeds.vs);
+    let cs = balance::check_cs(&mut ck, &doc.speeds.cs);
+    let analysis = analysis::check_analysis(&mut ck, &doc.analysis, &doc.speeds, limits);
+    if ck.is_clean() {
+        let total = vs.sample_count(sample_rate)
+            + cs.sample_count(sample_rate)
+            + analysis.time_steps(sample_rate);
+        if total > limits.max_samples {
+            ck.cross(
+                Rule::SampleCap,
+                "/sample_rate_hz",
+                format!(
+                    "the evaluation profiles and time responses need {total} samples at this rate; \
+                     the cap is {} samples per job",
+                    limits.max_samples
+                ),
+            );
+        }
+        for (name, p) in [("vs", &vs), ("cs", &cs)] {
+            if p.sample_count(sample_rate) < 2 {
+                ck.cross(
+                    Rule::ProfileSamples,
+                    format!("/speeds/{name}"),
+                    "the profile must span at least 2 samples at sample_rate_hz",
+                );
+            }
+        }
+    }
+    if doc.max_points < 2 || doc.max_points > limits.max_points {
+        ck.fail(
+            "/max_points",
+            format!(
+                "must be in 2..={}, got {}",
+                limits.max_points, doc.max_points
+            ),
+        );
+    }
+    let balance = balance::check_balance(&mut ck, &doc.balance, limits);
+    if ck.is_clean() && analysis.needs_block() {
+        if let Err(e) = engine::check_block(&block) {
+            ck.extend(e);
+        }
+    }
+    ck.finish(|| Validated {
+        kind: doc.kind,
+        job: Job {
+            block,
+            mechanism,
+            counterweights,
+            sample_rate,
+            vs,
+            cs,
+            analysis,
+            max_points: doc.max_points,
+        },
+        balance,
+    })
+}

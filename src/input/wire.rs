@@ -1,0 +1,525 @@
+//! The job document as it travels: serde types named exactly as SPEC §1–5 and the
+//! `paper` preset name them, with the unit in every field name. Nothing here is
+//! validated beyond its JSON type (and the ranges its schema states); [`super::validate`]
+//! turns it into domain types.
+//!
+//! An optional field is absent or has a value: `null` is rejected before these types
+//! see the document ([`super::merge`]), so no field is declared nullable.
+
+use crate::domain::{Branch, JobKind, Link, Metric, Normalize, Output, Profile, Solver};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// A whole job document, after the preset (if any) has been merged in. Its canonical
+/// form (every default filled in, see [`super::canonical`]) is what the service stores
+/// and runs, and what `GET /v1/jobs/{id}/document` returns.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct JobDocument {
+    #[serde(default)]
+    pub kind: JobKind,
+    pub engine: EngineDto,
+    pub mechanism: MechanismDto,
+    #[serde(default)]
+    pub counterweights: Vec<CounterweightDto>,
+    #[serde(default = "default_sample_rate")]
+    pub sample_rate_hz: f64,
+    #[serde(default)]
+    pub speeds: SpeedsDto,
+    #[serde(default)]
+    pub balance: BalanceDto,
+    /// `false` switches every analysis off, `true` (default) runs them all with defaults.
+    #[serde(default)]
+    pub analysis: Toggle<AnalysisDto>,
+    /// Every trace series in the result is decimated to at most this many points.
+    #[serde(default = "default_max_points")]
+    pub max_points: usize,
+}
+
+pub fn default_sample_rate() -> f64 {
+    10_000.0
+}
+
+/// Enough for a plot of the traces (the VS ramp's last revolutions still get ~6 points
+/// each) while a balance result stays near 300 KB.
+pub fn default_max_points() -> usize {
+    500
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EngineDto {
+    pub mass_kg: f64,
+    #[serde(default)]
+    pub cog_mm: [f64; 3],
+    pub inertia_kg_mm2: InertiaDto,
+    pub mounts: Vec<MountDto>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct InertiaDto {
+    pub xx: f64,
+    pub yy: f64,
+    pub zz: f64,
+    #[serde(default)]
+    pub xy: f64,
+    #[serde(default)]
+    pub yz: f64,
+    #[serde(default)]
+    pub zx: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MountDto {
+    pub position_mm: [f64; 3],
+    pub stiffness_n_per_mm: [f64; 3],
+    pub damping_n_s_per_mm: [f64; 3],
+    #[serde(default)]
+    pub orientation_deg: [f64; 3],
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MechanismDto {
+    pub crank_mm: f64,
+    pub coupler_mm: f64,
+    pub rocker_mm: f64,
+    pub rocker_joint_mm: f64,
+    pub ground_mm: f64,
+    pub plane_spacing_mm: f64,
+    #[serde(default)]
+    pub branch: Branch,
+    #[serde(default)]
+    pub layout: LayoutDto,
+    #[serde(default)]
+    pub orientation_deg: [f64; 3],
+    pub links: LinksDto,
+}
+
+/// `layout`: a preset name or a list of placements.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum LayoutDto {
+    Preset(LayoutPreset),
+    Placements(Vec<PlacementDto>),
+}
+
+impl Default for LayoutDto {
+    fn default() -> Self {
+        LayoutDto::Preset(LayoutPreset::Twin180)
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+pub enum LayoutPreset {
+    #[serde(rename = "twin_180")]
+    Twin180,
+    #[serde(rename = "mirrored")]
+    Mirrored,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlacementDto {
+    #[serde(default)]
+    pub origin_mm: [f64; 2],
+    #[serde(default)]
+    pub rotation_deg: f64,
+    #[serde(default)]
+    pub mirror: bool,
+    #[serde(default)]
+    pub z_mm: PlanesDto,
+    #[serde(default)]
+    pub phase_deg: f64,
+}
+
+/// `z_mm`: one plane for the whole mechanism or one per link.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum PlanesDto {
+    Uniform(f64),
+    PerLink {
+        crank: f64,
+        coupler: f64,
+        rocker: f64,
+    },
+}
+
+impl Default for PlanesDto {
+    fn default() -> Self {
+        PlanesDto::Uniform(0.0)
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LinksDto {
+    pub crank: LinkDto,
+    pub coupler: LinkDto,
+    pub rocker: LinkDto,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LinkDto {
+    pub mass_kg: f64,
+    pub cog_mm: [f64; 2],
+    pub inertia_kg_mm2: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CounterweightDto {
+    pub name: String,
+    /// 1 or 2.
+    #[schema(minimum = 1, maximum = 2)]
+    pub mechanism: i64,
+    pub link: Link,
+    pub radius_mm: f64,
+    pub angle_deg: f64,
+    #[serde(default = "default_min_kg")]
+    pub min_kg: f64,
+    #[serde(default = "default_max_kg")]
+    pub max_kg: f64,
+    #[serde(default = "default_initial_kg")]
+    pub initial_kg: f64,
+    /// Fixed mass for `analyze` jobs; defaults to `initial_kg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub mass_kg: Option<f64>,
+}
+
+fn default_min_kg() -> f64 {
+    0.01
+}
+
+fn default_max_kg() -> f64 {
+    10.0
+}
+
+fn default_initial_kg() -> f64 {
+    2.0
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedsDto {
+    #[serde(default)]
+    pub vs: VsDto,
+    #[serde(default)]
+    pub cs: CsDto,
+}
+
+/// Variable-speed ramp (paper eq. 31).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct VsDto {
+    #[serde(default)]
+    pub from_rpm: f64,
+    #[serde(default = "default_to_rpm")]
+    pub to_rpm: f64,
+    #[serde(default = "default_ramp_s")]
+    pub ramp_s: f64,
+    #[serde(default)]
+    pub hold_s: f64,
+}
+
+fn default_to_rpm() -> f64 {
+    5000.0
+}
+
+fn default_ramp_s() -> f64 {
+    1.0
+}
+
+impl Default for VsDto {
+    fn default() -> Self {
+        VsDto {
+            from_rpm: 0.0,
+            to_rpm: default_to_rpm(),
+            ramp_s: default_ramp_s(),
+            hold_s: 0.0,
+        }
+    }
+}
+
+/// Constant speed.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CsDto {
+    #[serde(default = "default_cs_rpm")]
+    pub rpm: f64,
+    #[serde(default = "default_revolutions")]
+    pub revolutions: f64,
+}
+
+fn default_cs_rpm() -> f64 {
+    2000.0
+}
+
+fn default_revolutions() -> f64 {
+    10.0
+}
+
+impl Default for CsDto {
+    fn default() -> Self {
+        CsDto {
+            rpm: default_cs_rpm(),
+            revolutions: default_revolutions(),
+        }
+    }
+}
+
+/// `balance`: what to optimise and how (SPEC §3).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BalanceDto {
+    #[serde(default)]
+    pub mode: Profile,
+    #[serde(default)]
+    pub solver: Solver,
+    #[serde(default)]
+    pub objective: ObjectiveDto,
+    #[serde(default)]
+    pub compare: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub max_iters: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub tolerance: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub swarm_size: Option<usize>,
+    #[serde(default)]
+    pub seed: u64,
+    /// Polish a particle swarm's result with Nelder–Mead (ignored by `nelder_mead`).
+    #[serde(default = "yes")]
+    pub polish: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for BalanceDto {
+    fn default() -> Self {
+        BalanceDto {
+            mode: Profile::default(),
+            solver: Solver::default(),
+            objective: ObjectiveDto::default(),
+            compare: false,
+            max_iters: None,
+            tolerance: None,
+            swarm_size: None,
+            seed: 0,
+            polish: true,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveDto {
+    #[serde(default)]
+    pub metric: Metric,
+    #[serde(default)]
+    pub normalize: Normalize,
+    #[serde(default = "half")]
+    pub force_weight: f64,
+    #[serde(default = "half")]
+    pub moment_weight: f64,
+}
+
+fn half() -> f64 {
+    0.5
+}
+
+impl Default for ObjectiveDto {
+    fn default() -> Self {
+        ObjectiveDto {
+            metric: Metric::default(),
+            normalize: Normalize::default(),
+            force_weight: half(),
+            moment_weight: half(),
+        }
+    }
+}
+
+/// An analysis switch: `false` turns it off, `true` runs it with defaults, an object
+/// runs it with those settings.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum Toggle<T> {
+    Switch(bool),
+    With(T),
+}
+
+impl<T: Default + Clone> Toggle<T> {
+    /// The settings to run with, or None when switched off.
+    pub fn settings(&self) -> Option<T> {
+        match self {
+            Toggle::Switch(false) => None,
+            Toggle::Switch(true) => Some(T::default()),
+            Toggle::With(t) => Some(t.clone()),
+        }
+    }
+}
+
+impl<T> Default for Toggle<T> {
+    fn default() -> Self {
+        Toggle::Switch(true)
+    }
+}
+
+/// `analysis`: the vibration analyses of the block on its mounts (SPEC §4), all on by
+/// default.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisDto {
+    #[serde(default)]
+    pub modal: Toggle<ModalDto>,
+    #[serde(default)]
+    pub frf: Toggle<FrfDto>,
+    #[serde(default)]
+    pub critical_speeds: Toggle<CriticalSpeedsDto>,
+    #[serde(default)]
+    pub response: Toggle<ResponseDto>,
+    #[serde(default)]
+    pub verification: Toggle<VerificationDto>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ModalDto {}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FrfDto {
+    #[serde(default = "default_f_min")]
+    pub f_min_hz: f64,
+    #[serde(default = "default_f_max")]
+    pub f_max_hz: f64,
+    #[serde(default = "default_frf_points")]
+    pub points: usize,
+    /// Driving point in the engine frame (mm); default the crank bearing of mechanism 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub point_mm: Option<[f64; 3]>,
+    /// Also return the 6×6 COG mobility magnitudes.
+    #[serde(default)]
+    pub full_matrix: bool,
+    /// The output the modal participation is computed for.
+    #[serde(default)]
+    pub participation_output: Output,
+}
+
+fn default_f_min() -> f64 {
+    0.5
+}
+fn default_f_max() -> f64 {
+    100.0
+}
+fn default_frf_points() -> usize {
+    2000
+}
+
+impl Default for FrfDto {
+    fn default() -> Self {
+        FrfDto {
+            f_min_hz: default_f_min(),
+            f_max_hz: default_f_max(),
+            points: default_frf_points(),
+            point_mm: None,
+            full_matrix: false,
+            participation_output: Output::default(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CriticalSpeedsDto {
+    #[serde(default = "default_max_order")]
+    pub max_order: u32,
+    #[serde(default = "default_margin")]
+    pub margin_pct: f64,
+    /// Operating range [from, to] (rpm); default the VS profile's range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub rpm_range: Option<[f64; 2]>,
+}
+
+fn default_max_order() -> u32 {
+    4
+}
+fn default_margin() -> f64 {
+    10.0
+}
+
+impl Default for CriticalSpeedsDto {
+    fn default() -> Self {
+        CriticalSpeedsDto {
+            max_order: default_max_order(),
+            margin_pct: default_margin(),
+            rpm_range: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ResponseDto {
+    /// Default: the paper's §3.3, 0 → 5000 rpm in 1 s, then hold until 2 s.
+    #[serde(default = "default_response_profile")]
+    pub profile: VsDto,
+    /// Spectra over the last this many seconds.
+    #[serde(default = "default_steady_window")]
+    pub steady_window_s: f64,
+    /// Dominant spectral peaks per velocity component.
+    #[serde(default = "default_peaks")]
+    pub peaks: usize,
+}
+
+fn default_response_profile() -> VsDto {
+    VsDto {
+        hold_s: 1.0,
+        ..VsDto::default()
+    }
+}
+fn default_steady_window() -> f64 {
+    1.0
+}
+fn default_peaks() -> usize {
+    5
+}
+
+impl Default for ResponseDto {
+    fn default() -> Self {
+        ResponseDto {
+            profile: default_response_profile(),
+            steady_window_s: default_steady_window(),
+            peaks: default_peaks(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct VerificationDto {
+    /// Constant crank speed (rpm); default `speeds.cs.rpm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub rpm: Option<f64>,
+    /// Comparison window (s), rounded to whole revolutions; default 10 revolutions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub window_s: Option<f64>,
+    /// Integrate from rest for this long before the window. Default: start from the
+    /// periodic steady state of the discretised system (no transient to wait for).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub settle_s: Option<f64>,
+}

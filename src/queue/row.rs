@@ -1,0 +1,139 @@
+//! The stored form of a job record, shared by the backends: both keep timestamps as Unix
+//! milliseconds and progress and error as JSON text.
+
+use super::model::*;
+use super::store::{Page, StoreError, StoreResult};
+
+/// The columns of a [`JobRow`], as a literal so queries stay static strings.
+macro_rules! record_columns {
+    () => {
+        "id, tenant, kind, status, attempt, cancel_requested, progress, error, created_at, started_at, \
+         finished_at, updated_at"
+    };
+}
+pub(crate) use record_columns;
+
+#[derive(Debug, sqlx::FromRow)]
+pub(crate) struct JobRow {
+    id: String,
+    tenant: String,
+    kind: String,
+    status: String,
+    attempt: i64,
+    cancel_requested: bool,
+    progress: Option<String>,
+    error: Option<String>,
+    /// Kept raw: the list cursor is built from it.
+    pub created_at: i64,
+    started_at: Option<i64>,
+    finished_at: Option<i64>,
+    updated_at: i64,
+}
+
+/// A job's row with the hash of the request that created it, for idempotency keys.
+#[derive(Debug, sqlx::FromRow)]
+pub(crate) struct KeyedRow {
+    #[sqlx(flatten)]
+    row: JobRow,
+    request_hash: String,
+}
+
+impl KeyedRow {
+    /// A replay when the request matches the one that created the job, else a conflict.
+    pub fn replay_of(self, request_hash: &str) -> StoreResult<Inserted> {
+        if self.request_hash == request_hash {
+            Ok(Inserted::Replayed(self.row.into_record()?))
+        } else {
+            Ok(Inserted::KeyConflict)
+        }
+    }
+}
+
+/// A claimed job's row.
+#[derive(Debug, sqlx::FromRow)]
+pub(crate) struct ClaimRow {
+    id: String,
+    attempt: i64,
+    document: String,
+}
+
+impl From<ClaimRow> for Claim {
+    fn from(r: ClaimRow) -> Claim {
+        Claim {
+            id: r.id,
+            attempt: r.attempt,
+            document: r.document,
+        }
+    }
+}
+
+pub(crate) fn now_ms() -> i64 {
+    chrono::Utc::now().timestamp_millis()
+}
+
+pub(crate) fn rfc3339(ms: i64) -> String {
+    chrono::DateTime::from_timestamp_millis(ms)
+        .unwrap_or_default()
+        .to_rfc3339_opts(chrono::SecondsFormat::Millis, true)
+}
+
+pub(crate) fn to_json<T: serde::Serialize>(value: &T) -> String {
+    serde_json::to_string(value).expect("job metadata serialises")
+}
+
+/// The error recorded on a job whose worker kept dying.
+pub(crate) fn lease_expired_error(max_attempts: i64) -> String {
+    to_json(&JobError {
+        code: crate::domain::ErrorCode::LeaseExpired,
+        message: format!("the job's worker stopped responding on each of {max_attempts} attempts"),
+    })
+}
+
+impl JobRow {
+    pub fn into_record(self) -> StoreResult<JobRecord> {
+        let corrupt =
+            |what: &str, e: serde_json::Error| StoreError::Corrupt(format!("{what}: {e}"));
+        let status = Status::parse(&self.status)
+            .ok_or_else(|| StoreError::Corrupt(format!("status '{}'", self.status)))?;
+        Ok(JobRecord {
+            status,
+            progress: match &self.progress {
+                Some(p) => serde_json::from_str(p).map_err(|e| corrupt("progress", e))?,
+                // Nothing reported yet: the phase its status implies.
+                None => JobProgress::at(match status {
+                    Status::Queued => Phase::Queued,
+                    Status::Running => Phase::Running,
+                    Status::Succeeded => Phase::Done,
+                    Status::Failed => Phase::Failed,
+                    Status::Cancelled => Phase::Cancelled,
+                }),
+            },
+            error: match &self.error {
+                Some(e) => Some(serde_json::from_str(e).map_err(|e| corrupt("error", e))?),
+                None => None,
+            },
+            created_at: rfc3339(self.created_at),
+            started_at: self.started_at.map(rfc3339),
+            finished_at: self.finished_at.map(rfc3339),
+            updated_at: rfc3339(self.updated_at),
+            id: self.id,
+            tenant: self.tenant,
+            kind: crate::domain::JobKind::parse(&self.kind)
+                .ok_or_else(|| StoreError::Corrupt(format!("kind '{}'", self.kind)))?,
+            attempt: self.attempt,
+            cancel_requested: self.cancel_requested,
+        })
+    }
+}
+
+/// One page of `GET /v1/jobs` from `limit + 1` rows: the records and the next cursor.
+pub(crate) fn page(rows: Vec<JobRow>, limit: usize) -> StoreResult<Page> {
+    let more = rows.len() > limit;
+    let mut next = None;
+    let mut out = Vec::with_capacity(rows.len().min(limit));
+    for row in rows.into_iter().take(limit) {
+        next = Some((row.created_at, row.id.clone()));
+        out.push(row.into_record()?);
+    }
+    Ok((out, if more { next } else { None }))
+}

@@ -1,0 +1,411 @@
+//! The embedded SQLite job store: WAL, `synchronous=FULL` (an acknowledged job survives a
+//! power loss), a busy timeout, and single-statement state changes so each is atomic
+//! under SQLite's one-writer lock.
+
+use super::model::*;
+use super::row::{
+    ClaimRow, JobRow, KeyedRow, lease_expired_error, now_ms, page, record_columns, to_json,
+};
+use super::store::{Counts, JobStore, Page, Release, StoreError, StoreResult};
+use async_trait::async_trait;
+use sqlx::Row;
+use sqlx::sqlite::{
+    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
+};
+use std::str::FromStr;
+use std::time::Duration;
+
+/// zstd level of stored results: a 300 KB result document shrinks about 3×, which cuts
+/// the bytes written under SQLite's write lock (WAL, then checkpoint) by as much.
+const RESULT_ZSTD_LEVEL: i32 = 1;
+const ZSTD_MAGIC: [u8; 4] = [0x28, 0xB5, 0x2F, 0xFD];
+
+/// The stored form of a result: zstd-compressed JSON.
+fn pack_result(json: &str) -> StoreResult<Vec<u8>> {
+    zstd::bulk::compress(json.as_bytes(), RESULT_ZSTD_LEVEL)
+        .map_err(|e| StoreError::Corrupt(format!("compressing the result: {e}")))
+}
+
+/// A stored result back to JSON text: zstd frames, or plain text written before
+/// results were compressed.
+fn unpack_result(bytes: Vec<u8>) -> StoreResult<String> {
+    let text = if bytes.starts_with(&ZSTD_MAGIC) {
+        zstd::decode_all(bytes.as_slice())
+            .map_err(|e| StoreError::Corrupt(format!("stored result: {e}")))?
+    } else {
+        bytes
+    };
+    String::from_utf8(text).map_err(|e| StoreError::Corrupt(format!("stored result: {e}")))
+}
+
+pub struct SqliteStore {
+    pool: SqlitePool,
+}
+
+impl SqliteStore {
+    /// Opens (creating if needed) the database at `url` (`sqlite://path` or
+    /// `sqlite::memory:`) and runs the migrations.
+    pub async fn connect(url: &str) -> StoreResult<SqliteStore> {
+        let options = SqliteConnectOptions::from_str(url)?
+            .create_if_missing(true)
+            .journal_mode(SqliteJournalMode::Wal)
+            .synchronous(SqliteSynchronous::Full)
+            .busy_timeout(Duration::from_secs(10));
+        // An in-memory database exists per connection: keep one.
+        let max = if url.contains(":memory:") { 1 } else { 8 };
+        let pool = SqlitePoolOptions::new()
+            .max_connections(max)
+            .test_before_acquire(false)
+            .connect_with(options)
+            .await?;
+        sqlx::migrate!("migrations/sqlite").run(&pool).await?;
+        Ok(SqliteStore { pool })
+    }
+
+    /// running → `status` (failed or cancelled), fenced on the attempt.
+    async fn finish(
+        &self,
+        id: &str,
+        attempt: i64,
+        status: Status,
+        error: Option<&JobError>,
+    ) -> StoreResult<bool> {
+        let now = now_ms();
+        let done = sqlx::query(
+            "UPDATE jobs SET status = ?1, error = COALESCE(?2, error), finished_at = ?3, updated_at = ?3,
+                    lease_owner = NULL, lease_expires_at = NULL
+             WHERE id = ?4 AND attempt = ?5 AND status = 'running'",
+        )
+        .bind(status.as_str())
+        .bind(error.map(to_json))
+        .bind(now)
+        .bind(id)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    async fn fetch(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
+        sqlx::query_as::<_, JobRow>(concat!(
+            "SELECT ",
+            record_columns!(),
+            " FROM jobs WHERE id = ? AND tenant = ?"
+        ))
+        .bind(id)
+        .bind(tenant)
+        .fetch_optional(&self.pool)
+        .await?
+        .map(JobRow::into_record)
+        .transpose()
+    }
+}
+
+#[async_trait]
+impl JobStore for SqliteStore {
+    async fn insert(&self, job: NewJob, max_queued: i64) -> StoreResult<Inserted> {
+        let now = now_ms();
+        // One statement, so the queue-depth check and the insert are atomic under
+        // SQLite's write lock.
+        let inserted = sqlx::query_as::<_, JobRow>(concat!(
+            "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at)
+             SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7
+             WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?8
+             ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
+             RETURNING ",
+            record_columns!()
+        ))
+        .bind(&job.id)
+        .bind(&job.tenant)
+        .bind(job.kind.as_str())
+        .bind(&job.document)
+        .bind(&job.idempotency_key)
+        .bind(&job.request_hash)
+        .bind(now)
+        .bind(max_queued)
+        .fetch_optional(&self.pool)
+        .await?;
+        if let Some(row) = inserted {
+            return Ok(Inserted::Created(row.into_record()?));
+        }
+        if let Some(key) = &job.idempotency_key
+            && let Some(existing) = self
+                .find_by_key(&job.tenant, key, &job.request_hash)
+                .await?
+        {
+            return Ok(existing);
+        }
+        let queued: i64 = sqlx::query("SELECT COUNT(*) AS n FROM jobs WHERE status = 'queued'")
+            .fetch_one(&self.pool)
+            .await?
+            .try_get("n")?;
+        Ok(Inserted::QueueFull(queued))
+    }
+
+    async fn find_by_key(
+        &self,
+        tenant: &str,
+        key: &str,
+        request_hash: &str,
+    ) -> StoreResult<Option<Inserted>> {
+        sqlx::query_as::<_, KeyedRow>(concat!(
+            "SELECT ",
+            record_columns!(),
+            ", request_hash FROM jobs WHERE tenant = ? AND idempotency_key = ?"
+        ))
+        .bind(tenant)
+        .bind(key)
+        .fetch_optional(&self.pool)
+        .await?
+        .map(|row| row.replay_of(request_hash))
+        .transpose()
+    }
+
+    async fn get(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
+        self.fetch(tenant, id).await
+    }
+
+    async fn result(&self, tenant: &str, id: &str) -> StoreResult<Option<String>> {
+        let row = sqlx::query(
+            "SELECT result FROM jobs WHERE id = ? AND tenant = ? AND status = 'succeeded'",
+        )
+        .bind(id)
+        .bind(tenant)
+        .fetch_optional(&self.pool)
+        .await?;
+        let stored: Option<Vec<u8>> = row.map(|r| r.try_get("result")).transpose()?.flatten();
+        stored.map(unpack_result).transpose()
+    }
+
+    async fn document(&self, tenant: &str, id: &str) -> StoreResult<Option<String>> {
+        let row: Option<(String,)> =
+            sqlx::query_as("SELECT document FROM jobs WHERE id = ? AND tenant = ?")
+                .bind(id)
+                .bind(tenant)
+                .fetch_optional(&self.pool)
+                .await?;
+        Ok(row.map(|(d,)| d))
+    }
+
+    async fn list(&self, q: &ListQuery) -> StoreResult<Page> {
+        let (before_ms, before_id) = q.cursor.clone().unwrap_or((i64::MAX, String::new()));
+        let rows = sqlx::query_as::<_, JobRow>(concat!(
+            "SELECT ",
+            record_columns!(),
+            " FROM jobs
+             WHERE tenant = ?1 AND (?2 IS NULL OR status = ?2) AND (?3 IS NULL OR kind = ?3)
+               AND (created_at < ?4 OR (created_at = ?4 AND (?5 = '' OR id < ?5)))
+             ORDER BY created_at DESC, id DESC LIMIT ?6"
+        ))
+        .bind(&q.tenant)
+        .bind(q.status.map(Status::as_str))
+        .bind(q.kind.map(crate::domain::JobKind::as_str))
+        .bind(before_ms)
+        .bind(&before_id)
+        .bind(q.limit as i64 + 1)
+        .fetch_all(&self.pool)
+        .await?;
+        page(rows, q.limit)
+    }
+
+    async fn claim(&self, worker: &str, lease_ms: i64) -> StoreResult<Option<Claim>> {
+        let now = now_ms();
+        let row = sqlx::query_as::<_, ClaimRow>(
+            "UPDATE jobs SET status = 'running', attempt = attempt + 1, lease_owner = ?1,
+                    lease_expires_at = ?2, started_at = COALESCE(started_at, ?3), updated_at = ?3
+             WHERE id = (SELECT id FROM jobs WHERE status = 'queued' ORDER BY created_at, id LIMIT 1)
+               AND status = 'queued'
+             RETURNING id, attempt, document",
+        )
+        .bind(worker)
+        .bind(now + lease_ms)
+        .bind(now)
+        .fetch_optional(&self.pool)
+        .await?;
+        Ok(row.map(Claim::from))
+    }
+
+    async fn heartbeat(&self, id: &str, attempt: i64, lease_ms: i64) -> StoreResult<Heartbeat> {
+        let now = now_ms();
+        let row = sqlx::query(
+            "UPDATE jobs SET lease_expires_at = ?1 WHERE id = ?2 AND attempt = ?3 AND status = 'running'
+             RETURNING cancel_requested",
+        )
+        .bind(now + lease_ms)
+        .bind(id)
+        .bind(attempt)
+        .fetch_optional(&self.pool)
+        .await?;
+        Ok(match row {
+            None => Heartbeat::Lost,
+            Some(r) if r.try_get::<i64, _>("cancel_requested")? != 0 => Heartbeat::CancelRequested,
+            Some(_) => Heartbeat::Held,
+        })
+    }
+
+    async fn progress(&self, id: &str, attempt: i64, progress: &JobProgress) -> StoreResult<bool> {
+        let done = sqlx::query(
+            "UPDATE jobs SET progress = ?1, updated_at = ?2 WHERE id = ?3 AND attempt = ?4 AND status = 'running'",
+        )
+        .bind(to_json(progress))
+        .bind(now_ms())
+        .bind(id)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    async fn complete(
+        &self,
+        id: &str,
+        attempt: i64,
+        result: &str,
+        progress: &JobProgress,
+    ) -> StoreResult<bool> {
+        let result = result.to_owned();
+        let packed = tokio::task::spawn_blocking(move || pack_result(&result))
+            .await
+            .map_err(|e| StoreError::Corrupt(format!("compressing the result: {e}")))??;
+        // One statement: the state change and the result commit together or not at all.
+        let done = sqlx::query(
+            "UPDATE jobs SET status = 'succeeded', progress = ?1, result = ?2, finished_at = ?3,
+                    updated_at = ?3, lease_owner = NULL, lease_expires_at = NULL
+             WHERE id = ?4 AND attempt = ?5 AND status = 'running'",
+        )
+        .bind(to_json(progress))
+        .bind(packed)
+        .bind(now_ms())
+        .bind(id)
+        .bind(attempt)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    async fn fail(&self, id: &str, attempt: i64, error: &JobError) -> StoreResult<bool> {
+        self.finish(id, attempt, Status::Failed, Some(error)).await
+    }
+
+    async fn mark_cancelled(&self, id: &str, attempt: i64) -> StoreResult<bool> {
+        self.finish(id, attempt, Status::Cancelled, None).await
+    }
+
+    async fn release(&self, id: &str, attempt: i64, how: Release) -> StoreResult<bool> {
+        let done = sqlx::query(
+            "UPDATE jobs SET status = 'queued', attempt = attempt + ?4, lease_owner = NULL, lease_expires_at = NULL,
+                    updated_at = ?1
+             WHERE id = ?2 AND attempt = ?3 AND status = 'running'",
+        )
+        .bind(now_ms())
+        .bind(id)
+        .bind(attempt)
+        .bind(how.attempt_change())
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    async fn cancel(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
+        let now = now_ms();
+        sqlx::query(
+            "UPDATE jobs SET
+                 status = CASE WHEN status = 'queued' THEN 'cancelled' ELSE status END,
+                 finished_at = CASE WHEN status = 'queued' THEN ?1 ELSE finished_at END,
+                 cancel_requested = CASE WHEN status = 'running' THEN 1 ELSE cancel_requested END,
+                 updated_at = ?1
+             WHERE id = ?2 AND tenant = ?3 AND status IN ('queued', 'running')",
+        )
+        .bind(now)
+        .bind(id)
+        .bind(tenant)
+        .execute(&self.pool)
+        .await?;
+        self.fetch(tenant, id).await
+    }
+
+    async fn rescue_expired(&self, max_attempts: i64) -> StoreResult<u64> {
+        let now = now_ms();
+        let failed = sqlx::query(
+            "UPDATE jobs SET status = 'failed', error = ?1, finished_at = ?2, updated_at = ?2,
+                    lease_owner = NULL, lease_expires_at = NULL
+             WHERE status = 'running' AND lease_expires_at < ?2 AND attempt >= ?3",
+        )
+        .bind(lease_expired_error(max_attempts))
+        .bind(now)
+        .bind(max_attempts)
+        .execute(&self.pool)
+        .await?;
+        let requeued = sqlx::query(
+            "UPDATE jobs SET status = CASE WHEN cancel_requested = 1 THEN 'cancelled' ELSE 'queued' END,
+                    finished_at = CASE WHEN cancel_requested = 1 THEN ?1 ELSE finished_at END,
+                    lease_owner = NULL, lease_expires_at = NULL, updated_at = ?1
+             WHERE status = 'running' AND lease_expires_at < ?1",
+        )
+        .bind(now)
+        .execute(&self.pool)
+        .await?;
+        Ok(failed.rows_affected() + requeued.rows_affected())
+    }
+
+    async fn counts(&self) -> StoreResult<Counts> {
+        let rows = sqlx::query("SELECT status, COUNT(*) AS n FROM jobs GROUP BY status")
+            .fetch_all(&self.pool)
+            .await?;
+        let mut by_status = Vec::new();
+        for r in rows {
+            let s: String = r.try_get("status")?;
+            if let Some(status) = Status::parse(&s) {
+                by_status.push((status, r.try_get("n")?));
+            }
+        }
+        Ok(Counts { by_status })
+    }
+
+    async fn prune(&self, finished_before_ms: i64, batch: i64) -> StoreResult<u64> {
+        let done = sqlx::query(
+            "DELETE FROM jobs WHERE id IN (
+                 SELECT id FROM jobs WHERE finished_at < ?1
+                   AND status IN ('succeeded', 'failed', 'cancelled') LIMIT ?2)",
+        )
+        .bind(finished_before_ms)
+        .bind(batch)
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn results_round_trip_compressed_and_legacy_text_reads_as_is() {
+        let json = format!(
+            "{{\"x\": [{}]}}",
+            vec!["1.2345678901234567"; 2000].join(", ")
+        );
+        let packed = pack_result(&json).unwrap();
+        assert!(packed.starts_with(&ZSTD_MAGIC));
+        assert!(
+            packed.len() * 3 < json.len(),
+            "{} of {}",
+            packed.len(),
+            json.len()
+        );
+        assert_eq!(unpack_result(packed).unwrap(), json);
+        assert_eq!(unpack_result(json.clone().into_bytes()).unwrap(), json);
+    }
+
+    #[test]
+    fn a_damaged_stored_result_is_a_corrupt_error() {
+        let mut packed = pack_result("{\"a\": 1}").unwrap();
+        packed.truncate(6);
+        assert!(matches!(unpack_result(packed), Err(StoreError::Corrupt(_))));
+        assert!(matches!(
+            unpack_result(vec![b'{', 0xFF, 0xFE]),
+            Err(StoreError::Corrupt(_))
+        ));
+    }
+}

@@ -1,0 +1,141 @@
+//! The shaking wrench in the paper's units: Table 4 (RMS per component, unbalanced and
+//! balanced) and the decimated traces of Figs. 3–4. Forces in N, moments in N·mm.
+
+use super::decimate::decimation;
+use super::reduction_pct;
+use crate::domain::Component;
+use crate::mechanism::{ProfileEvaluation, RmsValues};
+use crate::units::NMM_PER_NM;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// One value per row of the wrench tables: the components Fx, Fy, Fz (N) and Tx, Ty, Tz
+/// (N·mm) in the engine frame, and the norms F = |F| and T = |T|.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+#[allow(non_snake_case)]
+pub struct Components<T> {
+    pub F: T,
+    pub Fx: T,
+    pub Fy: T,
+    pub Fz: T,
+    pub T: T,
+    pub Tx: T,
+    pub Ty: T,
+    pub Tz: T,
+}
+
+impl<T> Components<T> {
+    /// Builds the table row by row.
+    pub fn from_fn(mut f: impl FnMut(Component) -> T) -> Components<T> {
+        Components {
+            F: f(Component::F),
+            Fx: f(Component::Fx),
+            Fy: f(Component::Fy),
+            Fz: f(Component::Fz),
+            T: f(Component::T),
+            Tx: f(Component::Tx),
+            Ty: f(Component::Ty),
+            Tz: f(Component::Tz),
+        }
+    }
+
+    pub fn get(&self, c: Component) -> &T {
+        match c {
+            Component::F => &self.F,
+            Component::Fx => &self.Fx,
+            Component::Fy => &self.Fy,
+            Component::Fz => &self.Fz,
+            Component::T => &self.T,
+            Component::Tx => &self.Tx,
+            Component::Ty => &self.Ty,
+            Component::Tz => &self.Tz,
+        }
+    }
+}
+
+/// One row of Table 4 (N or N·mm).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct RmsRow {
+    pub unbalanced: f64,
+    pub balanced: f64,
+    /// (unbalanced − balanced)/unbalanced·100, signed: negative where the balanced value
+    /// rose. Null where the unbalanced value is zero within rounding (below 1e-12 of its
+    /// group's norm, e.g. Fz of an untilted engine): there a percentage means nothing.
+    pub reduction_pct: Option<f64>,
+}
+
+/// A value in report units: moments from N·m to N·mm.
+pub fn in_report_units(component: Component, value: f64) -> f64 {
+    if component.is_moment() {
+        value * NMM_PER_NM
+    } else {
+        value
+    }
+}
+
+/// A two-column table in report units: `row(before, after, change %)` per component,
+/// the percentage relative to `before` (None where `before` is zero within its group).
+pub fn paired_rows<T>(
+    before: &RmsValues,
+    after: &RmsValues,
+    row: impl Fn(f64, f64, Option<f64>) -> T,
+) -> Components<T> {
+    let unit = |v: &RmsValues, c: Component| in_report_units(c, v[c.index()]);
+    Components::from_fn(|c| {
+        let (u, b) = (unit(before, c), unit(after, c));
+        let scale = unit(before, c.norm());
+        row(u, b, reduction_pct(u, b, scale))
+    })
+}
+
+/// Table 4 of one profile from its SI RMS values.
+pub fn rms_table(unbalanced: &RmsValues, balanced: &RmsValues) -> Components<RmsRow> {
+    paired_rows(
+        unbalanced,
+        balanced,
+        |unbalanced, balanced, reduction_pct| RmsRow {
+            unbalanced,
+            balanced,
+            reduction_pct,
+        },
+    )
+}
+
+/// The shaking wrench of one profile, decimated (Figs. 3–4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Traces {
+    pub time_s: Vec<f64>,
+    pub unbalanced: Components<Vec<f64>>,
+    pub balanced: Components<Vec<f64>>,
+}
+
+/// The eight rows at the picked samples for masses μ, in report units.
+fn series(eval: &ProfileEvaluation, masses: &[f64], picks: &[usize]) -> Components<Vec<f64>> {
+    let d = &eval.decomposition;
+    let mut rows: [Vec<f64>; 8] = std::array::from_fn(|_| Vec::with_capacity(picks.len()));
+    for &k in picks {
+        let w = d.wrench(masses, k);
+        let t = [w[3] * NMM_PER_NM, w[4] * NMM_PER_NM, w[5] * NMM_PER_NM];
+        let f_norm = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        let t_norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        for (row, v) in rows
+            .iter_mut()
+            .zip([w[0], w[1], w[2], t[0], t[1], t[2], f_norm, t_norm])
+        {
+            row.push(v);
+        }
+    }
+    let mut rows = rows.map(Some);
+    Components::from_fn(|c| rows[c.index()].take().expect("each row once"))
+}
+
+pub fn traces(eval: &ProfileEvaluation, masses: &[f64], max_points: usize) -> Traces {
+    let d = &eval.decomposition;
+    let picks: Vec<usize> = decimation(d.samples(), max_points).collect();
+    let zero = vec![0.0; masses.len()];
+    Traces {
+        time_s: picks.iter().map(|&k| k as f64 / d.sample_rate()).collect(),
+        unbalanced: series(eval, &zero, &picks),
+        balanced: series(eval, masses, &picks),
+    }
+}

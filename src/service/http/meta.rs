@@ -1,0 +1,82 @@
+//! Presets, health, readiness, metrics and the OpenAPI document.
+
+use super::AppState;
+use super::error::{ApiError, Problem};
+use crate::queue::Status;
+use axum::Json;
+use axum::extract::{Path, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde_json::{Value, json};
+use std::sync::atomic::Ordering;
+
+/// A built-in preset: a complete job document.
+#[utoipa::path(
+    get, path = "/v1/presets/{name}", tag = "presets",
+    params(("name" = String, Path, description = "Preset name: `paper`", example = "paper")),
+    responses(
+        (status = 200, description = "The preset job document", body = crate::input::JobDocument),
+        (status = 404, description = "No such preset", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn preset(Path(name): Path<String>) -> Result<Json<Value>, ApiError> {
+    let text = crate::input::presets::preset(&name).ok_or_else(|| {
+        ApiError::NotFound(format!(
+            "no preset '{name}'; known presets: {}",
+            crate::input::presets::NAMES.join(", ")
+        ))
+    })?;
+    Ok(Json(
+        serde_json::from_str(text).expect("embedded presets are valid JSON"),
+    ))
+}
+
+/// Liveness: the process answers.
+#[utoipa::path(get, path = "/healthz", tag = "operations",
+    responses((status = 200, description = "Alive", body = Object)))]
+pub async fn healthz() -> Json<Value> {
+    Json(json!({"status": "ok"}))
+}
+
+/// Readiness: the database answers and the node is not shutting down.
+#[utoipa::path(get, path = "/readyz", tag = "operations",
+    responses(
+        (status = 200, description = "Ready", body = Object),
+        (status = 503, description = "Not ready", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn readyz(State(state): State<AppState>) -> Result<Json<Value>, ApiError> {
+    if !state.ready.load(Ordering::SeqCst) {
+        return Err(ApiError::Unavailable);
+    }
+    state.runtime.store.counts().await.map_err(|e| {
+        tracing::error!(error = %e, "readiness: database unavailable");
+        ApiError::Unavailable
+    })?;
+    Ok(Json(json!({"status": "ready"})))
+}
+
+/// Prometheus text exposition.
+#[utoipa::path(get, path = "/metrics", tag = "operations",
+    responses((status = 200, description = "Metrics", content_type = "text/plain", body = String)))]
+pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
+    let counts = state.runtime.store.counts().await?;
+    let by_status: Vec<(&str, i64)> = Status::ALL
+        .iter()
+        .map(|s| (s.as_str(), counts.of(*s)))
+        .collect();
+    let durations = *state.runtime.durations.lock().expect("durations lock");
+    let body = state.metrics.render(&by_status, Some(durations));
+    let mut response = (StatusCode::OK, body).into_response();
+    response.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("text/plain; version=0.0.4"),
+    );
+    Ok(response)
+}
+
+/// This document.
+#[utoipa::path(get, path = "/openapi.json", tag = "operations",
+    responses((status = 200, description = "The OpenAPI 3.1 document", body = Object)))]
+pub async fn openapi() -> Json<Value> {
+    Json(crate::service::http::openapi::document())
+}
