@@ -152,10 +152,11 @@ impl AnalysisSettings {
             .response
             .as_ref()
             .map_or(0, |r| r.profile.sample_count(sample_rate));
+        // `as` saturates: a duration beyond any count of samples reads as usize::MAX.
         let verification = self.verification.as_ref().map_or(0, |v| {
             ((v.settle_s.unwrap_or(0.0) + v.window_s) * sample_rate).round() as usize
         });
-        response + verification
+        response.saturating_add(verification)
     }
 }
 
@@ -204,13 +205,10 @@ impl SpeedProfile {
         }
     }
 
-    /// N = round(duration · fs) samples at t_k = k / fs (SPEC §2).
+    /// N = round(duration · fs) samples at t_k = k / fs (SPEC §2); usize::MAX for a
+    /// duration beyond any count (`as` saturates), 0 for none.
     pub fn sample_count(&self, sample_rate: f64) -> usize {
         let n = (self.duration() * sample_rate).round();
-        if n.is_finite() && n > 0.0 {
-            n as usize
-        } else {
-            0
-        }
+        if n > 0.0 { n as usize } else { 0 }
     }
 }

@@ -35,7 +35,7 @@ impl<T> PerProfile<T> {
     }
 }
 
-/// What a job does. Each kind is a handler in [`crate::kinds`].
+/// What a job does (each kind is a handler in `crate::kinds`).
 #[derive(
     Debug,
     Clone,

@@ -125,46 +125,29 @@ impl Checker {
         self.violations.extend(other.violations);
     }
 
-    /// Finite; returns whether it was, so dependent rules can be skipped.
-    pub fn finite(&mut self, pointer: &str, value: f64) -> bool {
-        if value.is_finite() {
+    /// A number within its range ([`super::ranges`]); returns whether it was, so that
+    /// dependent rules can be skipped.
+    pub fn within(&mut self, pointer: &str, value: f64, range: &super::ranges::Range) -> bool {
+        if range.contains(value) {
             true
         } else {
-            self.fail(pointer, format!("must be a finite number, got {value}"));
+            self.fail(pointer, format!("{}, got {value}", range.rule()));
             false
         }
     }
 
-    pub fn finite_all(&mut self, pointer: &str, values: &[f64]) -> bool {
+    /// Every item of an array within `range`, each named by its index.
+    pub fn within_all(
+        &mut self,
+        pointer: &str,
+        values: &[f64],
+        range: &super::ranges::Range,
+    ) -> bool {
         let mut ok = true;
         for (i, v) in values.iter().enumerate() {
-            ok &= self.finite(&format!("{pointer}/{i}"), *v);
+            ok &= self.within(&format!("{pointer}/{i}"), *v, range);
         }
         ok
-    }
-
-    pub fn positive(&mut self, pointer: &str, value: f64) -> bool {
-        if !self.finite(pointer, value) {
-            return false;
-        }
-        if value > 0.0 {
-            true
-        } else {
-            self.fail(pointer, format!("must be > 0, got {value}"));
-            false
-        }
-    }
-
-    pub fn non_negative(&mut self, pointer: &str, value: f64) -> bool {
-        if !self.finite(pointer, value) {
-            return false;
-        }
-        if value >= 0.0 {
-            true
-        } else {
-            self.fail(pointer, format!("must be >= 0, got {value}"));
-            false
-        }
     }
 
     pub fn is_clean(&self) -> bool {

@@ -61,8 +61,28 @@ pub fn resolve(mut value: Value) -> Result<JobDocument, ValidationError> {
             ));
         }
     };
+    let mut merged = merged;
+    whole_numbers_as_integers(&mut merged);
     serde_path_to_error::deserialize(merged)
         .map_err(|e| ValidationError::single(json_pointer(e.path()), e.inner().to_string()))
+}
+
+/// JSON Schema counts 13.0 as an integer; serde does not. Every whole number written with
+/// a fraction becomes an integer (a float field reads it back exactly). Negative zero
+/// stays a float, as do magnitudes beyond 2⁵³ where a float is no longer exact.
+fn whole_numbers_as_integers(value: &mut Value) {
+    match value {
+        Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().expect("an f64 number");
+            let exact = x.fract() == 0.0 && x.abs() <= 9_007_199_254_740_992.0;
+            if exact && !(x == 0.0 && x.is_sign_negative()) {
+                *value = Value::from(x as i64);
+            }
+        }
+        Value::Array(items) => items.iter_mut().for_each(whole_numbers_as_integers),
+        Value::Object(map) => map.values_mut().for_each(whole_numbers_as_integers),
+        _ => {}
+    }
 }
 
 fn find_nulls(value: &Value, at: &mut String, out: &mut Vec<String>) {
@@ -138,6 +158,14 @@ fn json_pointer(path: &serde_path_to_error::Path) -> String {
 mod tests {
     use super::*;
     use serde_json::json;
+
+    #[test]
+    fn whole_numbers_read_as_integers_and_others_stay() {
+        let mut v = json!({"a": 13.0, "b": [2.5, -0.0, 1e300, -4.0], "c": 7});
+        whole_numbers_as_integers(&mut v);
+        assert_eq!(v, json!({"a": 13, "b": [2.5, -0.0, 1e300, -4], "c": 7}));
+        assert!(v["b"][1].is_f64() && v["b"][2].is_f64());
+    }
 
     #[test]
     fn merge_patch_follows_rfc7396() {

@@ -7,6 +7,7 @@ pub mod canonical;
 pub mod error;
 pub mod merge;
 pub mod presets;
+pub mod ranges;
 pub mod validate;
 pub mod wire;
 

@@ -8,11 +8,13 @@
 
 use crate::domain::{Branch, JobKind, Link, Metric, Normalize, Output, Profile, Solver};
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
+use utoipa::openapi::schema::{ArrayBuilder, OneOfBuilder};
+use utoipa::openapi::{Ref, RefOr, Schema};
+use utoipa::{PartialSchema, ToSchema};
 
 /// A whole job document, after the preset (if any) has been merged in. Its canonical
-/// form (every default filled in, see [`super::canonical`]) is what the service stores
-/// and runs, and what `GET /v1/jobs/{id}/document` returns.
+/// form (every default filled in) is what the service stores and runs, and what
+/// `GET /v1/jobs/{id}/document` returns.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JobDocument {
@@ -20,9 +22,12 @@ pub struct JobDocument {
     pub kind: JobKind,
     pub engine: EngineDto,
     pub mechanism: MechanismDto,
+    /// At most 8 (the solvers keep masses in fixed buffers of that size).
     #[serde(default)]
+    #[schema(max_items = 8)]
     pub counterweights: Vec<CounterweightDto>,
     #[serde(default = "default_sample_rate")]
+    #[schema(schema_with = crate::input::ranges::rate_hz)]
     pub sample_rate_hz: f64,
     #[serde(default)]
     pub speeds: SpeedsDto,
@@ -33,6 +38,7 @@ pub struct JobDocument {
     pub analysis: Toggle<AnalysisDto>,
     /// Every trace series in the result is decimated to at most this many points.
     #[serde(default = "default_max_points")]
+    #[schema(schema_with = crate::input::ranges::integers::max_points)]
     pub max_points: usize,
 }
 
@@ -49,61 +55,113 @@ pub fn default_max_points() -> usize {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct EngineDto {
+    #[schema(schema_with = crate::input::ranges::mass_kg)]
     pub mass_kg: f64,
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::coordinates3_mm)]
     pub cog_mm: [f64; 3],
     pub inertia_kg_mm2: InertiaDto,
+    #[schema(min_items = 1)]
     pub mounts: Vec<MountDto>,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InertiaDto {
+    #[schema(schema_with = crate::input::ranges::inertia_kg_mm2)]
     pub xx: f64,
+    #[schema(schema_with = crate::input::ranges::inertia_kg_mm2)]
     pub yy: f64,
+    #[schema(schema_with = crate::input::ranges::inertia_kg_mm2)]
     pub zz: f64,
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::inertia_product_kg_mm2)]
     pub xy: f64,
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::inertia_product_kg_mm2)]
     pub yz: f64,
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::inertia_product_kg_mm2)]
     pub zx: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MountDto {
+    #[schema(schema_with = crate::input::ranges::coordinates3_mm)]
     pub position_mm: [f64; 3],
+    #[schema(schema_with = crate::input::ranges::stiffness3_n_per_mm)]
     pub stiffness_n_per_mm: [f64; 3],
+    #[schema(schema_with = crate::input::ranges::damping3_n_s_per_mm)]
     pub damping_n_s_per_mm: [f64; 3],
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::angles3_deg)]
     pub orientation_deg: [f64; 3],
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MechanismDto {
+    #[schema(schema_with = crate::input::ranges::length_mm)]
     pub crank_mm: f64,
+    #[schema(schema_with = crate::input::ranges::length_mm)]
     pub coupler_mm: f64,
+    #[schema(schema_with = crate::input::ranges::length_mm)]
     pub rocker_mm: f64,
+    #[schema(schema_with = crate::input::ranges::length_mm)]
     pub rocker_joint_mm: f64,
+    #[schema(schema_with = crate::input::ranges::length_mm)]
     pub ground_mm: f64,
+    #[schema(schema_with = crate::input::ranges::spacing_mm)]
     pub plane_spacing_mm: f64,
     #[serde(default)]
     pub branch: Branch,
     #[serde(default)]
     pub layout: LayoutDto,
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::angles3_deg)]
     pub orientation_deg: [f64; 3],
     pub links: LinksDto,
 }
 
 /// `layout`: a preset name or a list of placements.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum LayoutDto {
     Preset(LayoutPreset),
+    /// Exactly two placements, one per mechanism.
     Placements(Vec<PlacementDto>),
+}
+
+/// Written out: the placements' length is a rule derives cannot state on a variant.
+impl utoipa::PartialSchema for LayoutDto {
+    fn schema() -> RefOr<Schema> {
+        OneOfBuilder::new()
+            .item(RefOr::Ref(Ref::from_schema_name(LayoutPreset::name())))
+            .item(
+                ArrayBuilder::new()
+                    .items(RefOr::Ref(Ref::from_schema_name(PlacementDto::name())))
+                    .min_items(Some(2))
+                    .max_items(Some(2)),
+            )
+            .description(Some(
+                "A preset layout, or exactly two placements (one per mechanism)",
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for LayoutDto {
+    fn schemas(schemas: &mut Vec<(String, RefOr<Schema>)>) {
+        for (name, schema) in [
+            (LayoutPreset::name(), LayoutPreset::schema()),
+            (PlacementDto::name(), PlacementDto::schema()),
+        ] {
+            schemas.push((name.into(), schema));
+        }
+        LayoutPreset::schemas(schemas);
+        PlacementDto::schemas(schemas);
+    }
 }
 
 impl Default for LayoutDto {
@@ -124,6 +182,7 @@ pub enum LayoutPreset {
 #[serde(deny_unknown_fields)]
 pub struct PlacementDto {
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::coordinates2_mm)]
     pub origin_mm: [f64; 2],
     #[serde(default)]
     pub rotation_deg: f64,
@@ -136,15 +195,43 @@ pub struct PlacementDto {
 }
 
 /// `z_mm`: one plane for the whole mechanism or one per link.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum PlanesDto {
     Uniform(f64),
-    PerLink {
-        crank: f64,
-        coupler: f64,
-        rocker: f64,
-    },
+    PerLink(LinkPlanesDto),
+}
+
+/// Written out: the uniform plane's range is a rule derives cannot state on a variant.
+impl utoipa::PartialSchema for PlanesDto {
+    fn schema() -> RefOr<Schema> {
+        OneOfBuilder::new()
+            .item(crate::input::ranges::coordinate_mm())
+            .item(RefOr::Ref(Ref::from_schema_name(LinkPlanesDto::name())))
+            .description(Some(
+                "One z plane (mm) for the whole mechanism, or one per link",
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for PlanesDto {
+    fn schemas(schemas: &mut Vec<(String, RefOr<Schema>)>) {
+        schemas.push((LinkPlanesDto::name().into(), LinkPlanesDto::schema()));
+        LinkPlanesDto::schemas(schemas);
+    }
+}
+
+/// One plane per link (mm).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LinkPlanesDto {
+    #[schema(schema_with = crate::input::ranges::coordinate_mm)]
+    pub crank: f64,
+    #[schema(schema_with = crate::input::ranges::coordinate_mm)]
+    pub coupler: f64,
+    #[schema(schema_with = crate::input::ranges::coordinate_mm)]
+    pub rocker: f64,
 }
 
 impl Default for PlanesDto {
@@ -164,30 +251,38 @@ pub struct LinksDto {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LinkDto {
+    #[schema(schema_with = crate::input::ranges::mass_kg)]
     pub mass_kg: f64,
+    #[schema(schema_with = crate::input::ranges::coordinates2_mm)]
     pub cog_mm: [f64; 2],
+    #[schema(schema_with = crate::input::ranges::link_inertia_kg_mm2)]
     pub inertia_kg_mm2: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CounterweightDto {
+    #[schema(schema_with = crate::input::ranges::name)]
     pub name: String,
     /// 1 or 2.
-    #[schema(minimum = 1, maximum = 2)]
+    #[schema(schema_with = crate::input::ranges::integers::mechanism)]
     pub mechanism: i64,
     pub link: Link,
+    #[schema(schema_with = crate::input::ranges::length_mm)]
     pub radius_mm: f64,
     pub angle_deg: f64,
     #[serde(default = "default_min_kg")]
+    #[schema(schema_with = crate::input::ranges::counterweight_kg)]
     pub min_kg: f64,
     #[serde(default = "default_max_kg")]
+    #[schema(schema_with = crate::input::ranges::counterweight_kg)]
     pub max_kg: f64,
     #[serde(default = "default_initial_kg")]
+    #[schema(schema_with = crate::input::ranges::counterweight_kg)]
     pub initial_kg: f64,
     /// Fixed mass for `analyze` jobs; defaults to `initial_kg`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false)]
+    #[schema(schema_with = crate::input::ranges::counterweight_kg)]
     pub mass_kg: Option<f64>,
 }
 
@@ -217,12 +312,16 @@ pub struct SpeedsDto {
 #[serde(deny_unknown_fields)]
 pub struct VsDto {
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::speed_rpm)]
     pub from_rpm: f64,
     #[serde(default = "default_to_rpm")]
+    #[schema(schema_with = crate::input::ranges::speed_rpm)]
     pub to_rpm: f64,
     #[serde(default = "default_ramp_s")]
+    #[schema(schema_with = crate::input::ranges::duration_s)]
     pub ramp_s: f64,
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::wait_s)]
     pub hold_s: f64,
 }
 
@@ -250,8 +349,10 @@ impl Default for VsDto {
 #[serde(deny_unknown_fields)]
 pub struct CsDto {
     #[serde(default = "default_cs_rpm")]
+    #[schema(schema_with = crate::input::ranges::turning_rpm)]
     pub rpm: f64,
     #[serde(default = "default_revolutions")]
+    #[schema(schema_with = crate::input::ranges::revolutions)]
     pub revolutions: f64,
 }
 
@@ -285,15 +386,16 @@ pub struct BalanceDto {
     #[serde(default)]
     pub compare: bool,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false)]
+    #[schema(schema_with = crate::input::ranges::integers::max_iters)]
     pub max_iters: Option<u64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false)]
+    #[schema(schema_with = crate::input::ranges::tolerance)]
     pub tolerance: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false)]
+    #[schema(schema_with = crate::input::ranges::integers::swarm_size)]
     pub swarm_size: Option<usize>,
     #[serde(default)]
+    #[schema(schema_with = crate::input::ranges::seed)]
     pub seed: u64,
     /// Polish a particle swarm's result with Nelder–Mead (ignored by `nelder_mead`).
     #[serde(default = "yes")]
@@ -328,8 +430,10 @@ pub struct ObjectiveDto {
     #[serde(default)]
     pub normalize: Normalize,
     #[serde(default = "half")]
+    #[schema(schema_with = crate::input::ranges::weight)]
     pub force_weight: f64,
     #[serde(default = "half")]
+    #[schema(schema_with = crate::input::ranges::weight)]
     pub moment_weight: f64,
 }
 
@@ -399,14 +503,17 @@ pub struct ModalDto {}
 #[serde(deny_unknown_fields)]
 pub struct FrfDto {
     #[serde(default = "default_f_min")]
+    #[schema(schema_with = crate::input::ranges::frequency_hz)]
     pub f_min_hz: f64,
     #[serde(default = "default_f_max")]
+    #[schema(schema_with = crate::input::ranges::frequency_hz)]
     pub f_max_hz: f64,
     #[serde(default = "default_frf_points")]
+    #[schema(schema_with = crate::input::ranges::integers::frequency_points)]
     pub points: usize,
     /// Driving point in the engine frame (mm); default the crank bearing of mechanism 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false)]
+    #[schema(schema_with = crate::input::ranges::coordinates3_mm)]
     pub point_mm: Option<[f64; 3]>,
     /// Also return the 6×6 COG mobility magnitudes.
     #[serde(default)]
@@ -443,12 +550,14 @@ impl Default for FrfDto {
 #[serde(deny_unknown_fields)]
 pub struct CriticalSpeedsDto {
     #[serde(default = "default_max_order")]
+    #[schema(schema_with = crate::input::ranges::integers::max_order)]
     pub max_order: u32,
     #[serde(default = "default_margin")]
+    #[schema(schema_with = crate::input::ranges::margin_pct)]
     pub margin_pct: f64,
     /// Operating range [from, to] (rpm); default the VS profile's range.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false)]
+    #[schema(schema_with = crate::input::ranges::speed_range_rpm)]
     pub rpm_range: Option<[f64; 2]>,
 }
 
@@ -477,9 +586,11 @@ pub struct ResponseDto {
     pub profile: VsDto,
     /// Spectra over the last this many seconds.
     #[serde(default = "default_steady_window")]
+    #[schema(schema_with = crate::input::ranges::duration_s)]
     pub steady_window_s: f64,
     /// Dominant spectral peaks per velocity component.
     #[serde(default = "default_peaks")]
+    #[schema(schema_with = crate::input::ranges::integers::peaks)]
     pub peaks: usize,
 }
 
@@ -511,15 +622,15 @@ impl Default for ResponseDto {
 pub struct VerificationDto {
     /// Constant crank speed (rpm); default `speeds.cs.rpm`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false)]
+    #[schema(schema_with = crate::input::ranges::turning_rpm)]
     pub rpm: Option<f64>,
     /// Comparison window (s), rounded to whole revolutions; default 10 revolutions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false)]
+    #[schema(schema_with = crate::input::ranges::duration_s)]
     pub window_s: Option<f64>,
     /// Integrate from rest for this long before the window. Default: start from the
     /// periodic steady state of the discretised system (no transient to wait for).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false)]
+    #[schema(schema_with = crate::input::ranges::wait_s)]
     pub settle_s: Option<f64>,
 }

@@ -24,9 +24,9 @@ pub struct CounterweightBounds {
 }
 
 /// The objective at the points that matter, in its own scale (1 = unbalanced with the
-/// default normalisation; N + N·mm with `normalize: none`). The true optimum lies in
-/// [`lower_bound`, `certified_optimum`]; `gap` is the solver's relative distance to the
-/// certified optimum.
+/// default normalisation; N + N·mm with `normalize: none`). The true optimum lies
+/// between `lower_bound` and `certified_optimum`; `gap` is the solver's relative distance
+/// to the certified optimum.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ObjectiveReport {
     pub metric: Metric,

@@ -2,6 +2,7 @@
 //! ramp profiles (`/speeds/vs`, the response profile).
 
 use super::super::error::{Checker, Rule};
+use super::super::ranges::*;
 use super::super::wire::{AnalysisDto, SpeedsDto, Toggle, VsDto};
 use super::Limits;
 use crate::domain::*;
@@ -11,10 +12,10 @@ use nalgebra::Vector3;
 pub const MAX_ORDER: u32 = 64;
 
 pub(crate) fn ramp(ck: &mut Checker, at: &str, v: &VsDto) -> SpeedProfile {
-    ck.non_negative(&format!("{at}/from_rpm"), v.from_rpm);
-    ck.non_negative(&format!("{at}/to_rpm"), v.to_rpm);
-    ck.positive(&format!("{at}/ramp_s"), v.ramp_s);
-    ck.non_negative(&format!("{at}/hold_s"), v.hold_s);
+    ck.within(&format!("{at}/from_rpm"), v.from_rpm, &SPEED_RPM);
+    ck.within(&format!("{at}/to_rpm"), v.to_rpm, &SPEED_RPM);
+    ck.within(&format!("{at}/ramp_s"), v.ramp_s, &DURATION_S);
+    ck.within(&format!("{at}/hold_s"), v.hold_s, &WAIT_S);
     SpeedProfile::Ramp {
         omega_from: rpm_to_rad_s(v.from_rpm),
         omega_to: rpm_to_rad_s(v.to_rpm),
@@ -34,8 +35,8 @@ pub(crate) fn check_analysis(
     };
     let frf = a.frf.settings().map(|f| {
         let at = "/analysis/frf";
-        if ck.positive(&format!("{at}/f_min_hz"), f.f_min_hz)
-            && ck.finite(&format!("{at}/f_max_hz"), f.f_max_hz)
+        if ck.within(&format!("{at}/f_min_hz"), f.f_min_hz, &FREQUENCY_HZ)
+            & ck.within(&format!("{at}/f_max_hz"), f.f_max_hz, &FREQUENCY_HZ)
             && f.f_max_hz <= f.f_min_hz
         {
             ck.cross(
@@ -44,17 +45,17 @@ pub(crate) fn check_analysis(
                 format!("must be > f_min_hz ({}), got {}", f.f_min_hz, f.f_max_hz),
             );
         }
-        if !(2..=limits.max_frequency_points).contains(&f.points) {
+        if !(MIN_FREQUENCY_POINTS..=limits.max_frequency_points).contains(&f.points) {
             ck.fail(
                 format!("{at}/points"),
                 format!(
-                    "must be in 2..={} (the frequency-point cap), got {}",
+                    "must be in {MIN_FREQUENCY_POINTS}..={} (the frequency-point cap), got {}",
                     limits.max_frequency_points, f.points
                 ),
             );
         }
         if let Some(p) = &f.point_mm {
-            ck.finite_all(&format!("{at}/point_mm"), p);
+            ck.within_all(&format!("{at}/point_mm"), p, &COORDINATE_MM);
         }
         FrfSettings {
             f_min_hz: f.f_min_hz,
@@ -73,20 +74,12 @@ pub(crate) fn check_analysis(
                 format!("must be in 1..={MAX_ORDER}, got {}", c.max_order),
             );
         }
-        if ck.non_negative(&format!("{at}/margin_pct"), c.margin_pct) && c.margin_pct >= 100.0 {
-            ck.fail(
-                format!("{at}/margin_pct"),
-                format!("must be < 100, got {}", c.margin_pct),
-            );
-        }
+        ck.within(&format!("{at}/margin_pct"), c.margin_pct, &MARGIN_PCT);
         let vs = &speeds.vs;
         let range = c
             .rpm_range
             .unwrap_or([vs.from_rpm.min(vs.to_rpm), vs.from_rpm.max(vs.to_rpm)]);
-        if ck.non_negative(&format!("{at}/rpm_range/0"), range[0])
-            && ck.finite(&format!("{at}/rpm_range/1"), range[1])
-            && range[1] <= range[0]
-        {
+        if ck.within_all(&format!("{at}/rpm_range"), &range, &SPEED_RPM) && range[1] <= range[0] {
             ck.cross(
                 Rule::IntervalOrder,
                 format!("{at}/rpm_range"),
@@ -102,8 +95,11 @@ pub(crate) fn check_analysis(
     let response = a.response.settings().map(|r| {
         let at = "/analysis/response";
         let profile = ramp(ck, &format!("{at}/profile"), &r.profile);
-        if ck.positive(&format!("{at}/steady_window_s"), r.steady_window_s)
-            && r.steady_window_s > profile.duration()
+        if ck.within(
+            &format!("{at}/steady_window_s"),
+            r.steady_window_s,
+            &DURATION_S,
+        ) && r.steady_window_s > profile.duration()
             && profile.duration().is_finite()
         {
             ck.cross(
@@ -116,10 +112,10 @@ pub(crate) fn check_analysis(
                 ),
             );
         }
-        if r.peaks > 100 {
+        if r.peaks > MAX_PEAKS {
             ck.fail(
                 format!("{at}/peaks"),
-                format!("must be in 0..=100, got {}", r.peaks),
+                format!("must be in 0..={MAX_PEAKS}, got {}", r.peaks),
             );
         }
         ResponseSettings {
@@ -131,13 +127,18 @@ pub(crate) fn check_analysis(
     let verification = a.verification.settings().map(|v| {
         let at = "/analysis/verification";
         let rpm = v.rpm.unwrap_or(speeds.cs.rpm);
-        ck.positive(&format!("{at}/rpm"), rpm);
-        let window_s = v
-            .window_s
-            .unwrap_or(if rpm > 0.0 { 600.0 / rpm } else { 0.0 });
-        ck.positive(&format!("{at}/window_s"), window_s);
+        ck.within(&format!("{at}/rpm"), rpm, &TURNING_RPM);
+        // The default, 10 revolutions, may be too long at a very low speed: the sample
+        // cap then names it.
+        let window_s = match v.window_s {
+            Some(w) => {
+                ck.within(&format!("{at}/window_s"), w, &DURATION_S);
+                w
+            }
+            None => 600.0 / rpm,
+        };
         if let Some(settle) = v.settle_s {
-            ck.non_negative(&format!("{at}/settle_s"), settle);
+            ck.within(&format!("{at}/settle_s"), settle, &WAIT_S);
         }
         VerificationSettings {
             omega: rpm_to_rad_s(rpm),

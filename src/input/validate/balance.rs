@@ -1,14 +1,15 @@
 //! `/speeds/cs` and `/balance`: the constant-speed profile and the optimisation settings.
 
 use super::super::error::{Checker, Rule};
+use super::super::ranges::*;
 use super::super::wire::*;
 use super::Limits;
 use crate::domain::*;
 use crate::units::rpm_to_rad_s;
 
 pub(super) fn check_cs(ck: &mut Checker, v: &CsDto) -> SpeedProfile {
-    let ok =
-        ck.positive("/speeds/cs/rpm", v.rpm) & ck.positive("/speeds/cs/revolutions", v.revolutions);
+    let ok = ck.within("/speeds/cs/rpm", v.rpm, &TURNING_RPM)
+        & ck.within("/speeds/cs/revolutions", v.revolutions, &REVOLUTIONS);
     SpeedProfile::Constant {
         omega: rpm_to_rad_s(v.rpm),
         duration: if ok {
@@ -21,8 +22,8 @@ pub(super) fn check_cs(ck: &mut Checker, v: &CsDto) -> SpeedProfile {
 
 pub(super) fn check_balance(ck: &mut Checker, b: &BalanceDto, limits: &Limits) -> BalanceSettings {
     let o = &b.objective;
-    let weights_ok = ck.non_negative("/balance/objective/force_weight", o.force_weight)
-        & ck.non_negative("/balance/objective/moment_weight", o.moment_weight);
+    let weights_ok = ck.within("/balance/objective/force_weight", o.force_weight, &WEIGHT)
+        & ck.within("/balance/objective/moment_weight", o.moment_weight, &WEIGHT);
     if weights_ok && o.force_weight + o.moment_weight <= 0.0 {
         ck.cross(
             Rule::WeightsNotBothZero,
@@ -41,12 +42,7 @@ pub(super) fn check_balance(ck: &mut Checker, b: &BalanceDto, limits: &Limits) -
         );
     }
     let tolerance = b.tolerance.unwrap_or(DEFAULT_TOLERANCE);
-    if ck.finite("/balance/tolerance", tolerance) && tolerance < 0.0 {
-        ck.fail(
-            "/balance/tolerance",
-            format!("must be >= 0, got {tolerance}"),
-        );
-    }
+    ck.within("/balance/tolerance", tolerance, &TOLERANCE);
     let swarm_size = b.swarm_size.unwrap_or(DEFAULT_SWARM_SIZE);
     if !(2..=limits.max_swarm).contains(&swarm_size) {
         ck.fail(
@@ -54,6 +50,16 @@ pub(super) fn check_balance(ck: &mut Checker, b: &BalanceDto, limits: &Limits) -
             format!(
                 "must be in 2..={} (the swarm cap), got {swarm_size}",
                 limits.max_swarm
+            ),
+        );
+    }
+    if !SEED.contains(b.seed as f64) {
+        ck.fail(
+            "/balance/seed",
+            format!(
+                "{} (exact in every JSON client), got {}",
+                SEED.rule(),
+                b.seed
             ),
         );
     }

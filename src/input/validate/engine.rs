@@ -1,20 +1,29 @@
 //! `/engine`: the block's mass, inertia and mounts, and whether the mounts hold it.
 
 use super::super::error::{Checker, Rule, ValidationError};
+use super::super::ranges::*;
 use super::super::wire::EngineDto;
 use crate::domain::{Block, Mount};
 use crate::units::{KG_MM2, MM, euler_zyx_deg};
 use nalgebra::{Matrix3, Vector3};
 
 pub(super) fn check_engine(ck: &mut Checker, e: &EngineDto) -> Block {
-    ck.positive("/engine/mass_kg", e.mass_kg);
-    ck.finite_all("/engine/cog_mm", &e.cog_mm);
+    ck.within("/engine/mass_kg", e.mass_kg, &MASS_KG);
+    ck.within_all("/engine/cog_mm", &e.cog_mm, &COORDINATE_MM);
     let i = &e.inertia_kg_mm2;
     for (name, v) in [("xx", i.xx), ("yy", i.yy), ("zz", i.zz)] {
-        ck.positive(&format!("/engine/inertia_kg_mm2/{name}"), v);
+        ck.within(
+            &format!("/engine/inertia_kg_mm2/{name}"),
+            v,
+            &INERTIA_KG_MM2,
+        );
     }
     for (name, v) in [("xy", i.xy), ("yz", i.yz), ("zx", i.zx)] {
-        ck.finite(&format!("/engine/inertia_kg_mm2/{name}"), v);
+        ck.within(
+            &format!("/engine/inertia_kg_mm2/{name}"),
+            v,
+            &INERTIA_PRODUCT_KG_MM2,
+        );
     }
     let inertia = Matrix3::new(
         i.xx, -i.xy, -i.zx, //
@@ -30,33 +39,28 @@ pub(super) fn check_engine(ck: &mut Checker, e: &EngineDto) -> Block {
         .enumerate()
         .map(|(k, m)| {
             let at = format!("/engine/mounts/{k}");
-            ck.finite_all(&format!("{at}/position_mm"), &m.position_mm);
-            for (j, v) in m.stiffness_n_per_mm.iter().enumerate() {
-                ck.non_negative(&format!("{at}/stiffness_n_per_mm/{j}"), *v);
-            }
-            for (j, v) in m.damping_n_s_per_mm.iter().enumerate() {
-                ck.non_negative(&format!("{at}/damping_n_s_per_mm/{j}"), *v);
-            }
-            ck.finite_all(&format!("{at}/orientation_deg"), &m.orientation_deg);
-            let mount = Mount {
+            ck.within_all(&format!("{at}/position_mm"), &m.position_mm, &COORDINATE_MM);
+            ck.within_all(
+                &format!("{at}/stiffness_n_per_mm"),
+                &m.stiffness_n_per_mm,
+                &STIFFNESS_N_PER_MM,
+            );
+            ck.within_all(
+                &format!("{at}/damping_n_s_per_mm"),
+                &m.damping_n_s_per_mm,
+                &DAMPING_N_S_PER_MM,
+            );
+            ck.within_all(
+                &format!("{at}/orientation_deg"),
+                &m.orientation_deg,
+                &ANGLE_DEG,
+            );
+            Mount {
                 position: Vector3::from(m.position_mm) * MM - Vector3::from(e.cog_mm) * MM,
                 stiffness: Vector3::from(m.stiffness_n_per_mm) / MM,
                 damping: Vector3::from(m.damping_n_s_per_mm) / MM,
                 rotation: euler_zyx_deg(m.orientation_deg),
-            };
-            // N/mm → N/m multiplies by 1000: the largest doubles overflow.
-            for (name, v) in [
-                ("stiffness_n_per_mm", &mount.stiffness),
-                ("damping_n_s_per_mm", &mount.damping),
-            ] {
-                if v.iter().any(|x| x.is_infinite()) {
-                    ck.fail(
-                        format!("{at}/{name}"),
-                        "must be finite in SI units (too large)",
-                    );
-                }
             }
-            mount
         })
         .collect();
     Block {

@@ -2,6 +2,7 @@
 //! the layout of the two mechanisms, and the counterweights on them.
 
 use super::super::error::{Checker, Rule};
+use super::super::ranges::*;
 use super::super::wire::*;
 use super::Limits;
 use crate::domain::*;
@@ -9,9 +10,13 @@ use crate::units::{KG_MM2, MM, euler_zyx_deg, sin_cos_deg};
 
 fn check_link(ck: &mut Checker, name: &str, l: &LinkDto) -> LinkBody {
     let at = format!("/mechanism/links/{name}");
-    ck.positive(&format!("{at}/mass_kg"), l.mass_kg);
-    ck.finite_all(&format!("{at}/cog_mm"), &l.cog_mm);
-    ck.non_negative(&format!("{at}/inertia_kg_mm2"), l.inertia_kg_mm2);
+    ck.within(&format!("{at}/mass_kg"), l.mass_kg, &MASS_KG);
+    ck.within_all(&format!("{at}/cog_mm"), &l.cog_mm, &COORDINATE_MM);
+    ck.within(
+        &format!("{at}/inertia_kg_mm2"),
+        l.inertia_kg_mm2,
+        &LINK_INERTIA_KG_MM2,
+    );
     LinkBody {
         mass: l.mass_kg,
         cog: [l.cog_mm[0] * MM, l.cog_mm[1] * MM],
@@ -55,9 +60,13 @@ pub(super) fn check_mechanism(ck: &mut Checker, m: &MechanismDto) -> Mechanism {
         ("rocker_joint_mm", m.rocker_joint_mm),
         ("ground_mm", m.ground_mm),
     ] {
-        lengths_ok &= ck.positive(&format!("/mechanism/{name}"), v);
+        lengths_ok &= ck.within(&format!("/mechanism/{name}"), v, &LENGTH_MM);
     }
-    ck.non_negative("/mechanism/plane_spacing_mm", m.plane_spacing_mm);
+    ck.within(
+        "/mechanism/plane_spacing_mm",
+        m.plane_spacing_mm,
+        &SPACING_MM,
+    );
     if lengths_ok {
         check_grashof(ck, m);
         if m.rocker_joint_mm > m.rocker_mm {
@@ -71,7 +80,7 @@ pub(super) fn check_mechanism(ck: &mut Checker, m: &MechanismDto) -> Mechanism {
             );
         }
     }
-    ck.finite_all("/mechanism/orientation_deg", &m.orientation_deg);
+    ck.within_all("/mechanism/orientation_deg", &m.orientation_deg, &ANGLE_DEG);
     let crank = check_link(ck, "crank", &m.links.crank);
     let coupler = check_link(ck, "coupler", &m.links.coupler);
     let rocker = check_link(ck, "rocker", &m.links.rocker);
@@ -124,20 +133,24 @@ fn check_layout(ck: &mut Checker, m: &MechanismDto) -> [Placement; 2] {
             let mut out = [placement(0.0, 0.0, false, 0.0, 0.0); 2];
             for (k, p) in list.iter().take(2).enumerate() {
                 let at = format!("/mechanism/layout/{k}");
-                ck.finite_all(&format!("{at}/origin_mm"), &p.origin_mm);
-                ck.finite(&format!("{at}/rotation_deg"), p.rotation_deg);
-                ck.finite(&format!("{at}/phase_deg"), p.phase_deg);
+                ck.within_all(&format!("{at}/origin_mm"), &p.origin_mm, &COORDINATE_MM);
+                ck.within(&format!("{at}/rotation_deg"), p.rotation_deg, &ANGLE_DEG);
+                ck.within(&format!("{at}/phase_deg"), p.phase_deg, &ANGLE_DEG);
                 let planes = match p.z_mm {
                     PlanesDto::Uniform(z) => {
-                        ck.finite(&format!("{at}/z_mm"), z);
+                        ck.within(&format!("{at}/z_mm"), z, &COORDINATE_MM);
                         LinkPlanes::uniform(z * MM)
                     }
-                    PlanesDto::PerLink {
+                    PlanesDto::PerLink(LinkPlanesDto {
                         crank,
                         coupler,
                         rocker,
-                    } => {
-                        ck.finite_all(&format!("{at}/z_mm"), &[crank, coupler, rocker]);
+                    }) => {
+                        for (link, z) in
+                            [("crank", crank), ("coupler", coupler), ("rocker", rocker)]
+                        {
+                            ck.within(&format!("{at}/z_mm/{link}"), z, &COORDINATE_MM);
+                        }
                         LinkPlanes {
                             crank: crank * MM,
                             coupler: coupler * MM,
@@ -182,8 +195,16 @@ pub(super) fn check_counterweights(
         .enumerate()
         .map(|(k, w)| {
             let at = format!("/counterweights/{k}");
-            if w.name.trim().is_empty() {
-                ck.fail(format!("{at}/name"), "must not be empty");
+            if is_blank(&w.name) {
+                ck.fail(
+                    format!("{at}/name"),
+                    "must not be empty or only spaces, tabs and line breaks",
+                );
+            } else if w.name.chars().count() > MAX_NAME_CHARS {
+                ck.fail(
+                    format!("{at}/name"),
+                    format!("must be at most {MAX_NAME_CHARS} characters"),
+                );
             } else if !seen.insert(w.name.as_str()) {
                 ck.cross(Rule::UniqueNames, format!("{at}/name"), format!("duplicate counterweight name '{}'", w.name));
             }
@@ -194,7 +215,7 @@ pub(super) fn check_counterweights(
                 );
             }
             let link = w.link;
-            if ck.positive(&format!("{at}/radius_mm"), w.radius_mm)
+            if ck.within(&format!("{at}/radius_mm"), w.radius_mm, &LENGTH_MM)
                 && link == Link::Rocker
                 && w.radius_mm > m.rocker_mm
             {
@@ -207,10 +228,10 @@ pub(super) fn check_counterweights(
                     ),
                 );
             }
-            ck.finite(&format!("{at}/angle_deg"), w.angle_deg);
-            let bounds_finite = ck.finite(&format!("{at}/min_kg"), w.min_kg)
-                & ck.finite(&format!("{at}/initial_kg"), w.initial_kg)
-                & ck.finite(&format!("{at}/max_kg"), w.max_kg);
+            ck.within(&format!("{at}/angle_deg"), w.angle_deg, &ANGLE_DEG);
+            let bounds_finite = ck.within(&format!("{at}/min_kg"), w.min_kg, &COUNTERWEIGHT_KG)
+                & ck.within(&format!("{at}/initial_kg"), w.initial_kg, &COUNTERWEIGHT_KG)
+                & ck.within(&format!("{at}/max_kg"), w.max_kg, &COUNTERWEIGHT_KG);
             if bounds_finite {
                 if w.min_kg < 0.0 {
                     ck.fail(format!("{at}/min_kg"), format!("must be >= 0, got {}", w.min_kg));
@@ -239,7 +260,7 @@ pub(super) fn check_counterweights(
             }
             let mass = w.mass_kg.unwrap_or(w.initial_kg);
             if w.mass_kg.is_some() {
-                ck.non_negative(&format!("{at}/mass_kg"), mass);
+                ck.within(&format!("{at}/mass_kg"), mass, &COUNTERWEIGHT_KG);
             }
             let (s, c) = sin_cos_deg(w.angle_deg);
             let r = w.radius_mm * MM;

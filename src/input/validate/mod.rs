@@ -2,7 +2,7 @@
 //! converted to SI. Rules on one field are the ranges the JSON Schema states as well;
 //! rules between fields carry a [`Rule`].
 
-mod analysis;
+pub mod analysis;
 mod balance;
 mod engine;
 mod mechanism;
@@ -28,30 +28,42 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
     let counterweights =
         mechanism::check_counterweights(&mut ck, &doc.counterweights, &doc.mechanism, limits);
     let sample_rate = doc.sample_rate_hz;
-    ck.positive("/sample_rate_hz", sample_rate);
+    ck.within("/sample_rate_hz", sample_rate, &super::ranges::RATE_HZ);
     let vs = analysis::ramp(&mut ck, "/speeds/vs", &doc.speeds.vs);
     let cs = balance::check_cs(&mut ck, &doc.speeds.cs);
     let analysis = analysis::check_analysis(&mut ck, &doc.analysis, &doc.speeds, limits);
     if ck.is_clean() {
-        let total = vs.sample_count(sample_rate)
-            + cs.sample_count(sample_rate)
-            + analysis.time_steps(sample_rate);
+        let total = vs
+            .sample_count(sample_rate)
+            .saturating_add(cs.sample_count(sample_rate))
+            .saturating_add(analysis.time_steps(sample_rate));
         if total > limits.max_samples {
             ck.cross(
                 Rule::SampleCap,
                 "/sample_rate_hz",
                 format!(
-                    "the evaluation profiles and time responses need {total} samples at this rate; \
+                    "the evaluation profiles and time responses need {} samples at this rate; \
                      the cap is {} samples per job",
+                    if total == usize::MAX {
+                        "more than 10^19".to_string()
+                    } else {
+                        total.to_string()
+                    },
                     limits.max_samples
                 ),
             );
         }
-        for (name, p) in [("vs", &vs), ("cs", &cs)] {
-            if p.sample_count(sample_rate) < 2 {
+        let response = analysis.response.as_ref().map(|r| r.profile);
+        let profiles = [
+            ("/speeds/vs", Some(vs)),
+            ("/speeds/cs", Some(cs)),
+            ("/analysis/response/profile", response),
+        ];
+        for (pointer, p) in profiles {
+            if p.is_some_and(|p| p.sample_count(sample_rate) < 2) {
                 ck.cross(
                     Rule::ProfileSamples,
-                    format!("/speeds/{name}"),
+                    pointer,
                     "the profile must span at least 2 samples at sample_rate_hz",
                 );
             }

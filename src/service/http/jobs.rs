@@ -59,6 +59,12 @@ pub struct ListParams {
     pub limit: Option<i64>,
 }
 
+/// 1–255 printable ASCII characters, not all spaces: the header's pattern in the OpenAPI
+/// document, `^[ -~]*[!-~][ -~]*$`.
+fn is_idempotency_key(k: &str) -> bool {
+    k.len() <= 255 && k.bytes().all(|b| (0x20..=0x7e).contains(&b)) && k.bytes().any(|b| b != b' ')
+}
+
 fn location(id: &str) -> HeaderValue {
     HeaderValue::from_str(&format!("/v1/jobs/{id}")).expect("job ids are header-safe")
 }
@@ -80,7 +86,9 @@ fn is_json(headers: &HeaderMap) -> bool {
     request_body(content = crate::service::http::openapi::JobRequest, content_type = "application/json",
         description = "A job document: the model, or `\"preset\": \"paper\"` with overriding fields (JSON merge)",
         example = json!({"preset": "paper", "analysis": false})),
-    params(("Idempotency-Key" = Option<String>, Header, description = "Replays return the first job; a different body with the same key is 422")),
+    params(("Idempotency-Key" = Option<String>, Header, nullable = false, min_length = 1, max_length = 255,
+        pattern = "^[ -~]*[!-~][ -~]*$",
+        description = "1–255 printable ASCII characters, not all spaces. A repeat with the same body returns the first job (`idempotent-replayed: true`); with another body it is 422")),
     responses(
         (status = 202, description = "Accepted and queued", body = JobRecord,
             headers(("Location" = String, description = "The job's URL")),
@@ -110,13 +118,13 @@ pub async fn submit(
     let key = match headers.get("idempotency-key") {
         None => None,
         Some(v) => match v.to_str() {
-            Ok(k) if !k.trim().is_empty() && k.len() <= 255 => Some(k.to_string()),
+            Ok(k) if is_idempotency_key(k) => Some(k.to_string()),
             _ => {
                 return Err(ApiError::BadRequest(
-                    "the Idempotency-Key header must be 1–255 visible ASCII characters".into(),
+                    "the Idempotency-Key header must be 1–255 printable ASCII characters, not all spaces".into(),
                     vec![FieldError {
                         pointer: "Idempotency-Key".into(),
-                        detail: "1–255 visible ASCII characters".into(),
+                        detail: "1–255 printable ASCII characters, not all spaces".into(),
                         rule: None,
                     }],
                 ));

@@ -77,6 +77,11 @@ impl Modify for PresetDocument {
         components
             .schemas
             .insert(PRESET_DOCUMENT.into(), RefOr::T(Schema::Object(root)));
+        // A partial variant equal to its original is not needed: references use the
+        // original (see partial_name).
+        partial.retain(|name, schema| {
+            components.schemas.get(name.trim_start_matches(PARTIAL)) != Some(&*schema)
+        });
         components.schemas.extend(partial);
     }
 }
@@ -99,6 +104,20 @@ fn partial_of(
     out.insert(key.clone(), RefOr::T(Schema::Object(Object::new())));
     let made = partial_schema(schema, all, out);
     out.insert(key, RefOr::T(made));
+}
+
+/// The name a reference to `name` takes in the partial schemas: its partial variant
+/// where that differs from it, else itself.
+fn partial_name(
+    name: &str,
+    all: &BTreeMap<String, RefOr<Schema>>,
+    out: &BTreeMap<String, RefOr<Schema>>,
+) -> String {
+    let key = format!("{PARTIAL}{name}");
+    match (out.get(&key), all.get(name)) {
+        (Some(partial), Some(original)) if partial != original => key,
+        _ => name.to_string(),
+    }
 }
 
 /// A schema with nothing required in its objects, references to object components
@@ -150,9 +169,9 @@ fn partial_ref(
             let name = r.ref_location.trim_start_matches("#/components/schemas/");
             if is_object_like(all.get(name)) {
                 partial_of(name, all, out);
-                RefOr::Ref(utoipa::openapi::Ref::from_schema_name(format!(
-                    "{PARTIAL}{name}"
-                )))
+                let mut r = r.clone();
+                r.ref_location = format!("#/components/schemas/{}", partial_name(name, all, out));
+                RefOr::Ref(r)
             } else {
                 item.clone()
             }
@@ -209,7 +228,40 @@ struct ApiDoc;
 
 /// The document as JSON.
 pub fn document() -> serde_json::Value {
-    serde_json::to_value(ApiDoc::openapi()).expect("the OpenAPI document serialises")
+    let mut doc = serde_json::to_value(ApiDoc::openapi()).expect("the OpenAPI document serialises");
+    describe_events(&mut doc);
+    doc
+}
+
+/// The event stream's events, as OpenAPI 3.2 describes a sequential media type: each event
+/// is `{event, data}` with `data` the job record as JSON (`itemSchema`, which utoipa does
+/// not model). No `schema` describes the whole stream: a client reads it as bytes.
+fn describe_events(doc: &mut serde_json::Value) {
+    let content = doc
+        .pointer_mut("/paths/~1v1~1jobs~1{id}~1events/get/responses/200/content")
+        .and_then(serde_json::Value::as_object_mut)
+        .expect("the events operation has a 200 response");
+    content.insert(
+        "text/event-stream".into(),
+        serde_json::json!({
+            "itemSchema": {
+                "type": "object",
+                "required": ["event", "data"],
+                "properties": {
+                    "event": {
+                        "type": "string",
+                        "enum": ["progress", "status"],
+                        "description": "`progress` while running, `status` for any other state; the last event is final"
+                    },
+                    "data": {
+                        "type": "string",
+                        "contentMediaType": "application/json",
+                        "contentSchema": {"$ref": "#/components/schemas/JobRecord"}
+                    }
+                }
+            }
+        }),
+    );
 }
 
 /// Pretty JSON, as committed under `openapi/`.

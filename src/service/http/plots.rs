@@ -12,6 +12,21 @@ use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
+/// An SVG document: bytes to a generated client (the `binary` format), text to a browser.
+pub struct SvgDocument;
+
+impl utoipa::PartialSchema for SvgDocument {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{KnownFormat, ObjectBuilder, SchemaFormat, Type};
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .format(Some(SchemaFormat::KnownFormat(KnownFormat::Binary)))
+            .into()
+    }
+}
+
+impl ToSchema for SvgDocument {}
+
 /// One plot of a job.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct PlotEntry {
@@ -143,7 +158,7 @@ pub async fn list(
         PlotQuery,
     ),
     responses(
-        (status = 200, description = "The plot", body = String, content_type = "image/svg+xml"),
+        (status = 200, description = "The plot, an SVG document", body = SvgDocument, content_type = "image/svg+xml"),
         (status = 400, description = "Bad parameter (named)", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job, no such plot, or no data for it in this job's result", body = Problem, content_type = "application/problem+json"),
