@@ -1,15 +1,60 @@
-//! Helpers for the service tests: a small client over reqwest that returns whole
-//! responses (status, headers, body) with every request bounded by a timeout, temporary
-//! directories, result comparison.
+//! The one harness of the integration tests.
+//!
+//! - [`TestApp`]: the service in-process on 127.0.0.1:0 with a temporary SQLite store (or
+//!   a given [`ServeConfig`], or a PostgreSQL URL); it owns its directory and derefs to
+//!   its client.
+//! - [`Server`]: a `dcr serve` child process, for the tests that must `kill -9` one
+//!   (durability, cluster); it derefs to the same client.
+//! - [`Http`]: that client, over reqwest, every request bounded by a timeout, with the
+//!   helpers every test uses to submit, wait for and read jobs: there is one way to wait,
+//!   [`Http::wait_until_finished`] (a bounded `?wait_s` long-poll).
+//! - For the library tests: [`accepted`] and [`preset_job`] (the paper preset merged with
+//!   a patch, accepted as `POST /v1/jobs` would), and result comparison.
 #![allow(dead_code)]
 
-use dcr::config::ServeConfig;
-use serde_json::Value;
+use dcr::domain::{Job, Limits};
+use dcr::kinds::AcceptedJob;
+use dcr::queue::JobStore;
+use dcr::service::config::ServeConfig;
+use dcr::service::server::Running;
+use serde_json::{Value, json};
 use std::net::SocketAddr;
+use std::ops::Deref;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
+
+// ---------------------------------------------------------------------------------------
+// Library tests
+
+/// The paper preset merged with `patch` (RFC 7386), accepted: validated, the kind's rules
+/// checked, every default resolved.
+pub fn accepted(patch: Value) -> AcceptedJob {
+    let mut doc = json!({"preset": "paper"});
+    dcr::input::merge_patch(&mut doc, patch);
+    dcr::kinds::accept(doc, &Limits::default()).unwrap_or_else(|e| panic!("a valid job: {e}"))
+}
+
+/// The engine of [`accepted`]`(patch)` in SI.
+pub fn preset_job(patch: Value) -> Job {
+    accepted(patch).validated.job
+}
+
+/// The paper preset merged with `patch`, and why it is rejected.
+pub fn rejected(patch: Value) -> dcr::input::ValidationError {
+    let mut doc = json!({"preset": "paper"});
+    dcr::input::merge_patch(&mut doc, patch);
+    dcr::kinds::accept(doc, &Limits::default()).expect_err("the document must be rejected")
+}
+
+/// Relative difference against a scale that is never zero.
+pub fn rel(a: f64, b: f64, scale: f64) -> f64 {
+    (a - b).abs() / scale.max(f64::MIN_POSITIVE)
+}
+
+// ---------------------------------------------------------------------------------------
+// The client
 
 /// An HTTP response, read to the end.
 #[derive(Debug, Clone)]
@@ -42,6 +87,29 @@ impl Response {
             )
         })
     }
+
+    /// Asserts an RFC 9457 problem with this status (`application/problem+json`, with
+    /// type, title, status and detail); its body.
+    pub fn problem(&self, status: u16, what: &str) -> Value {
+        assert_eq!(
+            self.status,
+            status,
+            "{what}: {}",
+            truncate(&self.text(), 400)
+        );
+        assert_eq!(
+            self.header("content-type"),
+            Some("application/problem+json"),
+            "{what}"
+        );
+        let body = self.json();
+        assert_eq!(body["status"], json!(status), "{what}: {body}");
+        assert!(
+            body["title"].is_string() && body["detail"].is_string() && body["type"].is_string(),
+            "{what}: {body}"
+        );
+        body
+    }
 }
 
 pub fn truncate(s: &str, n: usize) -> String {
@@ -61,12 +129,17 @@ fn client() -> &'static reqwest::Client {
     CLIENT.get_or_init(reqwest::Client::new)
 }
 
-/// A client for one server address.
+/// The statuses a job does not leave.
+pub const FINISHED: [&str; 3] = ["succeeded", "failed", "cancelled"];
+
+/// A client for one server address, as one tenant (its bearer token) or without a token.
 #[derive(Debug, Clone, Copy)]
 pub struct Http {
     pub addr: SocketAddr,
     /// Longest time one request may take (connect, send, read to the end).
     pub timeout: Duration,
+    /// Sent as `Authorization: Bearer TOKEN` with every request.
+    pub token: Option<&'static str>,
 }
 
 impl Http {
@@ -74,6 +147,15 @@ impl Http {
         Http {
             addr,
             timeout: Duration::from_secs(30),
+            token: None,
+        }
+    }
+
+    /// The same client with a bearer token.
+    pub fn with_token(self, token: &'static str) -> Http {
+        Http {
+            token: Some(token),
+            ..self
         }
     }
 
@@ -106,6 +188,9 @@ impl Http {
         let mut req = client()
             .request(method, format!("http://{}{path}", self.addr))
             .timeout(self.timeout);
+        if let Some(token) = self.token {
+            req = req.bearer_auth(token);
+        }
         for (n, v) in headers {
             req = req.header(*n, *v);
         }
@@ -131,22 +216,330 @@ impl Http {
             body,
         })
     }
+
+    /// `GET path`, panicking when the request itself fails.
+    pub async fn fetch(&self, path: &str) -> Response {
+        self.get(path)
+            .await
+            .unwrap_or_else(|e| panic!("GET {path}: {e}"))
+    }
+
+    /// `GET path`: status and JSON body.
+    pub async fn get_json(&self, path: &str) -> (u16, Value) {
+        let r = self.fetch(path).await;
+        (r.status, r.json())
+    }
+
+    /// `POST path` with a JSON body (and no other header), panicking when the request
+    /// itself fails.
+    pub async fn post(&self, path: &str, body: &str) -> Response {
+        self.post_json(path, &[], body)
+            .await
+            .unwrap_or_else(|e| panic!("POST {path}: {e}"))
+    }
+
+    /// `POST /v1/jobs`: status and JSON body (the job record, or a problem).
+    pub async fn post_job(&self, document: &Value) -> (u16, Value) {
+        let r = self.post("/v1/jobs", &document.to_string()).await;
+        (r.status, r.json())
+    }
+
+    /// `POST /v1/jobs` of a document that must be accepted: its id.
+    pub async fn submit(&self, document: &Value) -> String {
+        self.submit_text(&document.to_string()).await
+    }
+
+    /// [`Http::submit`] of a document given as text.
+    pub async fn submit_text(&self, document: &str) -> String {
+        let r = self.post("/v1/jobs", document).await;
+        assert_eq!(r.status, 202, "POST /v1/jobs: {}", truncate(&r.text(), 500));
+        let id = r.json()["id"].as_str().expect("an id").to_string();
+        assert_eq!(
+            r.header("location"),
+            Some(format!("/v1/jobs/{id}").as_str())
+        );
+        id
+    }
+
+    /// The job record (`GET /v1/jobs/{id}`, which must answer 200).
+    pub async fn job(&self, id: &str) -> Value {
+        let r = self.fetch(&format!("/v1/jobs/{id}")).await;
+        assert_eq!(r.status, 200, "GET job {id}: {}", truncate(&r.text(), 300));
+        r.json()
+    }
+
+    /// Long-polls (`?wait_s`, at most 5 s a request) until the job is finished; its
+    /// record. Panics with the last record seen after `within`.
+    pub async fn wait_until_finished(&self, id: &str, within: Duration) -> Value {
+        let done = |r: &Value| FINISHED.contains(&r["status"].as_str().unwrap_or(""));
+        let deadline = Instant::now() + within;
+        let mut last = Value::Null;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            // The first request answers at once, so a finished job costs no wait.
+            let wait = if last.is_null() {
+                0.0
+            } else {
+                left.as_secs_f64().min(5.0)
+            };
+            let path = format!("/v1/jobs/{id}?wait_s={wait:.3}");
+            let r = self.fetch(&path).await;
+            assert_eq!(r.status, 200, "GET {path}: {}", truncate(&r.text(), 300));
+            last = r.json();
+            if done(&last) {
+                return last;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "job {id} not finished within {within:?}; last record: {last}"
+            );
+        }
+    }
+
+    /// Polls (every 20 ms) until the job's status is `status`; its record. Panics with
+    /// the last record after `within`, or as soon as the job finished in another status.
+    /// (A long-poll cannot wait for a passing status: it answers when the status differs
+    /// from the one at the time of the request, which may already be past `status`.)
+    pub async fn wait_for_status(&self, id: &str, status: &str, within: Duration) -> Value {
+        let deadline = Instant::now() + within;
+        loop {
+            let r = self.job(id).await;
+            let now = r["status"].as_str().unwrap_or("");
+            if now == status {
+                return r;
+            }
+            assert!(
+                !FINISHED.contains(&now),
+                "job {id} finished {now} while waiting for {status}: {r}"
+            );
+            assert!(
+                Instant::now() < deadline,
+                "job {id} not {status} within {within:?}; last record: {r}"
+            );
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+
+    /// The result document of a succeeded job, as text (`GET /v1/jobs/{id}/result`).
+    pub async fn result_text(&self, id: &str) -> String {
+        let r = self.fetch(&format!("/v1/jobs/{id}/result")).await;
+        assert_eq!(
+            r.status,
+            200,
+            "GET result of {id}: {}",
+            truncate(&r.text(), 300)
+        );
+        assert!(
+            r.header("content-type")
+                .is_some_and(|v| v.starts_with("application/json")),
+            "result content type {:?}",
+            r.header("content-type")
+        );
+        r.text()
+    }
+
+    /// The result document of a succeeded job.
+    pub async fn result(&self, id: &str) -> Value {
+        serde_json::from_str(&self.result_text(id).await)
+            .unwrap_or_else(|e| panic!("the result of {id} is not JSON: {e}"))
+    }
+
+    /// The job's canonical document (`GET /v1/jobs/{id}/document`).
+    pub async fn document(&self, id: &str) -> Value {
+        let r = self.fetch(&format!("/v1/jobs/{id}/document")).await;
+        assert_eq!(
+            r.status,
+            200,
+            "GET document of {id}: {}",
+            truncate(&r.text(), 300)
+        );
+        r.json()
+    }
+
+    /// `POST /v1/jobs/{id}/cancel`.
+    pub async fn cancel(&self, id: &str) -> Response {
+        let path = format!("/v1/jobs/{id}/cancel");
+        self.request("POST", &path, &[], None)
+            .await
+            .unwrap_or_else(|e| panic!("POST {path}: {e}"))
+    }
+
+    /// Every job of this client's tenant via `GET /v1/jobs`, following `next_cursor`;
+    /// `query` is appended (`&status=…`).
+    pub async fn list_all(&self, query: &str) -> Vec<Value> {
+        let mut jobs = Vec::new();
+        let mut cursor: Option<String> = None;
+        for _page in 0..1000 {
+            let mut path = format!("/v1/jobs?limit=200{query}");
+            if let Some(c) = &cursor {
+                path.push_str(&format!("&cursor={c}"));
+            }
+            let r = self.fetch(&path).await;
+            assert_eq!(r.status, 200, "GET {path}: {}", truncate(&r.text(), 300));
+            let page = r.json();
+            let items = page["jobs"].as_array().expect("jobs array").clone();
+            assert!(items.len() <= 200, "a page holds at most the limit");
+            jobs.extend(items);
+            match page.get("next_cursor").and_then(Value::as_str) {
+                Some(c) => cursor = Some(c.to_string()),
+                None => return jobs,
+            }
+        }
+        panic!("GET /v1/jobs pagination did not end after 1000 pages");
+    }
+
+    /// Reads `GET /v1/jobs/{id}/events` to its end (the stream closes once the job is
+    /// finished), bounded by `within`; the response and the whole text.
+    pub async fn events(&self, id: &str, within: Duration) -> (Response, String) {
+        let path = format!("/v1/jobs/{id}/events");
+        let mut req = client()
+            .get(format!("http://{}{path}", self.addr))
+            .timeout(within);
+        if let Some(token) = self.token {
+            req = req.bearer_auth(token);
+        }
+        let mut r = req
+            .send()
+            .await
+            .unwrap_or_else(|e| panic!("GET {path}: {e}"));
+        let head = Response {
+            status: r.status().as_u16(),
+            headers: r
+                .headers()
+                .iter()
+                .map(|(n, v)| {
+                    (
+                        n.as_str().to_ascii_lowercase(),
+                        v.to_str().unwrap_or_default().to_string(),
+                    )
+                })
+                .collect(),
+            body: Vec::new(),
+        };
+        let mut text = String::new();
+        while let Some(chunk) = r
+            .chunk()
+            .await
+            .unwrap_or_else(|e| panic!("reading {path} within {within:?}: {e}; so far: {text}"))
+        {
+            text.push_str(&String::from_utf8_lossy(&chunk));
+        }
+        (head, text)
+    }
 }
 
-/// The service in-process on port 0 with two workers, its database in `dir`.
-pub async fn start(dir: &TempDir) -> dcr::server::Running {
-    let mut config = ServeConfig::for_database(&dir.database_url());
-    config.bind = "127.0.0.1:0".into();
-    config.workers = Some(2);
-    dcr::server::start(config)
-        .await
-        .expect("the in-process server starts")
+/// The frames of a server-sent event stream: (event name, JSON data) of each.
+pub fn sse_frames(text: &str) -> Vec<(String, Value)> {
+    text.split("\n\n")
+        .filter_map(|frame| {
+            let name = frame.lines().find_map(|l| l.strip_prefix("event: "))?;
+            let data = frame.lines().find_map(|l| l.strip_prefix("data: "))?;
+            let data = serde_json::from_str(data)
+                .unwrap_or_else(|e| panic!("event data is not JSON ({e}): {data}"));
+            Some((name.to_string(), data))
+        })
+        .collect()
 }
 
-pub async fn shutdown(running: dcr::server::Running) {
-    tokio::time::timeout(Duration::from_secs(60), running.shutdown())
-        .await
-        .expect("the server shuts down within 60 s");
+// ---------------------------------------------------------------------------------------
+// The service in-process
+
+/// The service in-process on 127.0.0.1:0, with its own temporary directory (the SQLite
+/// database lives there). Derefs to its client; [`TestApp::shutdown`] stops it.
+pub struct TestApp {
+    running: Option<Running>,
+    pub http: Http,
+    dir: TempDir,
+}
+
+impl Deref for TestApp {
+    type Target = Http;
+    fn deref(&self) -> &Http {
+        &self.http
+    }
+}
+
+impl TestApp {
+    /// Two workers, the default settings, a fresh SQLite database.
+    pub async fn spawn() -> TestApp {
+        TestApp::spawn_with(|_| {}).await
+    }
+
+    /// [`TestApp::spawn`] with settings changed by `tweak`.
+    pub async fn spawn_with(tweak: impl FnOnce(&mut ServeConfig)) -> TestApp {
+        TestApp::spawn_in(TempDir::new("app"), tweak).await
+    }
+
+    /// The service on the SQLite database in `dir` (a fresh one, or one a previous
+    /// [`TestApp::stop`] handed back).
+    pub async fn spawn_in(dir: TempDir, tweak: impl FnOnce(&mut ServeConfig)) -> TestApp {
+        let mut config = ServeConfig::for_database(&dir.database_url());
+        config.workers = Some(2);
+        tweak(&mut config);
+        TestApp::with_config(config, dir).await
+    }
+
+    /// The service on a PostgreSQL database (a [`PgSchema`]'s URL), two workers.
+    pub async fn postgres(url: &str, tweak: impl FnOnce(&mut ServeConfig)) -> TestApp {
+        let mut config = ServeConfig::for_database(url);
+        config.workers = Some(2);
+        tweak(&mut config);
+        TestApp::with_config(config, TempDir::new("app-pg")).await
+    }
+
+    /// The service with `config` as given, except that it listens on 127.0.0.1:0;
+    /// `dir` is kept as long as the app.
+    pub async fn with_config(config: ServeConfig, dir: TempDir) -> TestApp {
+        TestApp::try_with_config(config, dir)
+            .await
+            .expect("the in-process server starts")
+    }
+
+    /// [`TestApp::with_config`], or why the service refused to start.
+    pub async fn try_with_config(mut config: ServeConfig, dir: TempDir) -> anyhow::Result<TestApp> {
+        config.bind = "127.0.0.1:0".into();
+        let running =
+            tokio::time::timeout(Duration::from_secs(60), dcr::service::server::start(config))
+                .await
+                .expect("the in-process server starts (or refuses to) within 60 s")?;
+        Ok(TestApp {
+            http: Http::new(running.addr),
+            running: Some(running),
+            dir,
+        })
+    }
+
+    pub fn addr(&self) -> SocketAddr {
+        self.http.addr
+    }
+
+    /// The started service (its state: the store, readiness).
+    pub fn running(&self) -> &Running {
+        self.running.as_ref().expect("the app is running")
+    }
+
+    /// The job store the service runs on.
+    pub fn store(&self) -> Arc<dyn JobStore> {
+        self.running().state.runtime.store.clone()
+    }
+
+    pub fn dir(&self) -> &TempDir {
+        &self.dir
+    }
+
+    /// Graceful shutdown (bounded), then the directory is removed.
+    pub async fn shutdown(self) {
+        drop(self.stop().await);
+    }
+
+    /// Graceful shutdown (bounded); the directory with the database, to start again on.
+    pub async fn stop(mut self) -> TempDir {
+        let running = self.running.take().expect("the app is running");
+        tokio::time::timeout(Duration::from_secs(60), running.shutdown())
+            .await
+            .expect("the server shuts down within 60 s");
+        self.dir
+    }
 }
 
 /// A fresh directory under the system temp dir, removed on drop.
@@ -183,6 +576,9 @@ impl Drop for TempDir {
     }
 }
 
+// ---------------------------------------------------------------------------------------
+// Results
+
 /// A result document as text with every `"elapsed_ms":NUMBER` member removed (the one
 /// field that differs between runs), and how many were removed. Comparing these texts
 /// compares every other number bit for bit (serde_json prints the shortest round-trip
@@ -213,7 +609,8 @@ pub fn strip_elapsed(text: &str) -> (String, usize) {
     (out, count)
 }
 
-/// Checks that a stored result equals the CLI's for the same document, save elapsed_ms.
+/// Checks that a stored result equals a reference (the CLI's, or another job's) for the
+/// same document, save elapsed_ms.
 pub fn assert_same_result(stored: &str, reference: &str, what: &str) {
     let stored_value: Value = serde_json::from_str(stored)
         .unwrap_or_else(|e| panic!("{what}: stored result is not JSON: {e}"));
@@ -234,7 +631,7 @@ pub fn assert_same_result(stored: &str, reference: &str, what: &str) {
             .unwrap_or(a.len().min(b.len()));
         let from = at.saturating_sub(80);
         panic!(
-            "{what}: the stored result differs from `dcr run -` at byte {at} (lengths {} and {}):\n  service: {}\n  cli:     {}",
+            "{what}: the results differ at byte {at} (lengths {} and {}):\n  stored:    {}\n  reference: {}",
             a.len(),
             b.len(),
             &a[from..(at + 80).min(a.len())],
@@ -246,7 +643,6 @@ pub fn assert_same_result(stored: &str, reference: &str, what: &str) {
 /// `dcr run -` on a document: its stdout, trimmed.
 pub fn dcr_run(bin: &str, document: &str) -> String {
     use std::io::Write;
-    use std::process::{Command, Stdio};
     let mut child = Command::new(bin)
         .args(["run", "-"])
         .stdin(Stdio::piped())
@@ -272,28 +668,8 @@ pub fn dcr_run(bin: &str, document: &str) -> String {
         .to_string()
 }
 
-/// Every job of the default tenant via `GET /v1/jobs`, following `next_cursor`.
-pub async fn list_all(http: &Http, query: &str) -> Vec<Value> {
-    let mut jobs = Vec::new();
-    let mut cursor: Option<String> = None;
-    for _page in 0..1000 {
-        let mut path = format!("/v1/jobs?limit=200{query}");
-        if let Some(c) = &cursor {
-            path.push_str(&format!("&cursor={c}"));
-        }
-        let r = http.get(&path).await.expect("GET /v1/jobs");
-        assert_eq!(r.status, 200, "GET {path}: {}", truncate(&r.text(), 300));
-        let page = r.json();
-        let items = page["jobs"].as_array().expect("jobs array").clone();
-        assert!(items.len() <= 200, "a page holds at most the limit");
-        jobs.extend(items);
-        match page.get("next_cursor").and_then(Value::as_str) {
-            Some(c) => cursor = Some(c.to_string()),
-            None => return jobs,
-        }
-    }
-    panic!("GET /v1/jobs pagination did not end after 1000 pages");
-}
+// ---------------------------------------------------------------------------------------
+// PostgreSQL
 
 /// A fresh schema on the test PostgreSQL server (`DCR_TEST_DATABASE_URL`), and the URL
 /// that selects it: tests running at once never see each other's jobs. `drop_schema`
@@ -369,11 +745,21 @@ impl PgSchema {
     }
 }
 
-/// A `dcr serve` child process, SIGKILLed when dropped.
+// ---------------------------------------------------------------------------------------
+// The service as a child process
+
+/// A `dcr serve` child process, SIGKILLed when dropped. Derefs to its client.
 pub struct Server {
     pub child: Child,
-    pub addr: SocketAddr,
+    pub http: Http,
     pub log: PathBuf,
+}
+
+impl Deref for Server {
+    type Target = Http;
+    fn deref(&self) -> &Http {
+        &self.http
+    }
 }
 
 pub fn free_port() -> u16 {
@@ -401,7 +787,15 @@ impl Server {
             .stdout(out.try_clone().expect("log handle"))
             .stderr(out);
         let child = cmd.spawn().expect("starting dcr serve");
-        Server { child, addr, log }
+        Server {
+            child,
+            http: Http::new(addr),
+            log,
+        }
+    }
+
+    pub fn addr(&self) -> SocketAddr {
+        self.http.addr
     }
 
     pub fn log_tail(&self) -> String {
@@ -417,8 +811,8 @@ impl Server {
     /// Waits until `GET /healthz` answers 200 (bounded).
     pub async fn wait_healthy(&mut self, within: Duration) {
         let http = Http {
-            addr: self.addr,
             timeout: Duration::from_secs(2),
+            ..self.http
         };
         let deadline = Instant::now() + within;
         loop {
