@@ -6,58 +6,19 @@
 mod support;
 
 use serde_json::{Value, json};
-use std::time::{Duration, Instant};
-use support::{Http, Response, TempDir, shutdown, start, truncate};
+use std::time::Duration;
+use support::{Http, Response, TestApp, truncate};
 
-async fn submit(http: &Http, doc: &Value) -> String {
-    let r = http
-        .post_json("/v1/jobs", &[], &doc.to_string())
-        .await
-        .expect("POST /v1/jobs");
-    assert_eq!(r.status, 202, "{}", truncate(&r.text(), 500));
-    r.json()["id"].as_str().expect("id").to_string()
-}
-
-/// Long-polls until the job is finished; its record.
-async fn finished(http: &Http, id: &str) -> Value {
-    let deadline = Instant::now() + Duration::from_secs(180);
-    loop {
-        let r = http
-            .get(&format!("/v1/jobs/{id}?wait_s=5"))
-            .await
-            .expect("GET job");
-        let record = r.json();
-        if ["succeeded", "failed", "cancelled"].contains(&record["status"].as_str().unwrap_or("")) {
-            return record;
-        }
-        assert!(
-            Instant::now() < deadline,
-            "job {id} did not finish: {record}"
-        );
-    }
-}
+/// How long a job of these tests may take to finish.
+const WITHIN: Duration = Duration::from_secs(180);
 
 async fn get(http: &Http, path: &str) -> Response {
-    http.get(path)
-        .await
-        .unwrap_or_else(|e| panic!("GET {path}: {e}"))
+    http.fetch(path).await
 }
 
 /// A problem+json answer with this status; its body.
 fn problem(r: &Response, status: u16, what: &str) -> Value {
-    assert_eq!(r.status, status, "{what}: {}", truncate(&r.text(), 400));
-    assert_eq!(
-        r.header("content-type"),
-        Some("application/problem+json"),
-        "{what}"
-    );
-    let body = r.json();
-    assert_eq!(body["status"], json!(status), "{what}");
-    assert!(
-        body["detail"].is_string() && body["title"].is_string(),
-        "{what}"
-    );
-    body
+    r.problem(status, what)
 }
 
 /// What a plot's SVG holds, as an XML parser reads it.
@@ -302,17 +263,16 @@ async fn check_every_plot(http: &Http, id: &str, expected: &[&str]) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn every_listed_plot_is_an_svg_with_labelled_axes_and_its_series() {
-    let dir = TempDir::new("plots-all");
-    let running = start(&dir).await;
-    let http = Http::new(running.addr);
-    let analyze = submit(&http, &json!({"preset": "paper", "kind": "analyze"})).await;
-    let balance = submit(
-        &http,
-        &json!({"preset": "paper", "kind": "balance", "balance": {"compare": true}}),
-    )
-    .await;
+    let app = TestApp::spawn().await;
+    let http = app.http;
+    let analyze = http
+        .submit(&json!({"preset": "paper", "kind": "analyze"}))
+        .await;
+    let balance = http
+        .submit(&json!({"preset": "paper", "kind": "balance", "balance": {"compare": true}}))
+        .await;
     for id in [&analyze, &balance] {
-        let record = finished(&http, id).await;
+        let record = http.wait_until_finished(id, WITHIN).await;
         assert_eq!(record["status"], json!("succeeded"), "{record}");
     }
     let all = [
@@ -346,21 +306,21 @@ async fn every_listed_plot_is_an_svg_with_labelled_axes_and_its_series() {
     );
     assert_eq!(svg.series.len(), 6);
     svg.assert_series_inside("forces cs");
-    shutdown(running).await;
+    app.shutdown().await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn unknown_plots_missing_data_bad_parameters_and_unfinished_jobs_are_problems() {
-    let dir = TempDir::new("plots-errors");
-    let running = start(&dir).await;
-    let http = Http::new(running.addr);
+    let app = TestApp::spawn().await;
+    let http = app.http;
     // A balance job without analyses draws the wrench and the solver only.
-    let quick = submit(
-        &http,
-        &json!({"preset": "paper", "analysis": false, "sample_rate_hz": 2000}),
-    )
-    .await;
-    assert_eq!(finished(&http, &quick).await["status"], json!("succeeded"));
+    let quick = http
+        .submit(&json!({"preset": "paper", "analysis": false, "sample_rate_hz": 2000}))
+        .await;
+    assert_eq!(
+        http.wait_until_finished(&quick, WITHIN).await["status"],
+        json!("succeeded")
+    );
     let list = get(&http, &format!("/v1/jobs/{quick}/plots")).await;
     assert_eq!(names(&list.json()), ["forces", "moments", "convergence"]);
 
@@ -430,12 +390,10 @@ async fn unknown_plots_missing_data_bad_parameters_and_unfinished_jobs_are_probl
     );
 
     // A job that runs until cancelled: 409 while queued or running, and once cancelled.
-    let long = submit(
-        &http,
-        &json!({"preset": "paper", "analysis": false,
-                "balance": {"solver": "particle_swarm", "max_iters": 1_000_000, "tolerance": 0}}),
-    )
-    .await;
+    let long = http
+        .submit(&json!({"preset": "paper", "analysis": false,
+                "balance": {"solver": "particle_swarm", "max_iters": 1_000_000, "tolerance": 0}}))
+        .await;
     problem(
         &get(&http, &format!("/v1/jobs/{long}/plots")).await,
         409,
@@ -451,11 +409,14 @@ async fn unknown_plots_missing_data_bad_parameters_and_unfinished_jobs_are_probl
         .await
         .expect("cancel");
     assert_eq!(r.status, 202, "{}", truncate(&r.text(), 300));
-    assert_eq!(finished(&http, &long).await["status"], json!("cancelled"));
+    assert_eq!(
+        http.wait_until_finished(&long, WITHIN).await["status"],
+        json!("cancelled")
+    );
     problem(
         &get(&http, &format!("/v1/jobs/{long}/plots/forces.svg")).await,
         409,
         "cancelled plot",
     );
-    shutdown(running).await;
+    app.shutdown().await;
 }

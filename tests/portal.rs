@@ -5,13 +5,7 @@
 
 mod support;
 
-use support::{Http, TempDir, shutdown, start};
-
-async fn serve(dir: &TempDir) -> (dcr::server::Running, Http) {
-    let running = start(dir).await;
-    let http = Http::new(running.addr);
-    (running, http)
-}
+use support::TestApp;
 
 const ASSETS: [(&str, &str); 6] = [
     ("/", "text/html"),
@@ -24,8 +18,7 @@ const ASSETS: [(&str, &str); 6] = [
 
 #[tokio::test]
 async fn page_and_assets_with_their_types_and_a_self_only_policy() {
-    let dir = TempDir::new("portal");
-    let (running, http) = serve(&dir).await;
+    let http = TestApp::spawn().await;
     for (path, content_type) in ASSETS {
         let r = http.get(path).await.expect("request");
         assert_eq!(r.status, 200, "{path}");
@@ -67,13 +60,12 @@ async fn page_and_assets_with_their_types_and_a_self_only_policy() {
         assert_eq!(other.status, 200, "{path}");
         assert_eq!(other.body, r.body, "{path}");
     }
-    shutdown(running).await;
+    http.shutdown().await;
 }
 
 #[tokio::test]
 async fn the_page_references_only_its_own_origin() {
-    let dir = TempDir::new("portal");
-    let (running, http) = serve(&dir).await;
+    let http = TestApp::spawn().await;
     let page = http.get("/").await.expect("request").text();
     for asset in ["/portal/app.js", "/portal/app.css", "/portal/icon.svg"] {
         assert!(
@@ -109,13 +101,12 @@ async fn the_page_references_only_its_own_origin() {
             assert!(!text.contains(outside), "{path} refers outside: {outside}");
         }
     }
-    shutdown(running).await;
+    http.shutdown().await;
 }
 
 #[tokio::test]
 async fn portal_routes_stay_out_of_the_openapi_document() {
-    let dir = TempDir::new("portal");
-    let (running, http) = serve(&dir).await;
+    let http = TestApp::spawn().await;
     let spec = http.get("/openapi.json").await.expect("request").json();
     let paths = spec["paths"].as_object().expect("paths");
     assert!(paths.contains_key("/v1/jobs"), "the document lists the API");
@@ -132,5 +123,5 @@ async fn portal_routes_stay_out_of_the_openapi_document() {
         missing.header("content-type"),
         Some("application/problem+json")
     );
-    shutdown(running).await;
+    http.shutdown().await;
 }

@@ -4,7 +4,7 @@
 mod support;
 
 use std::time::Duration;
-use support::{TempDir, shutdown, start};
+use support::TestApp;
 
 /// The shell block after the `<!-- curl-session -->` marker.
 fn curl_session() -> String {
@@ -23,13 +23,12 @@ async fn the_readme_curl_session_works_as_pasted() {
         script.contains("BASE=http://127.0.0.1:8080\n"),
         "the session starts from the default address"
     );
-    let dir = TempDir::new("readme");
-    let running = start(&dir).await;
+    let app = TestApp::spawn().await;
     let script = script.replace(
         "BASE=http://127.0.0.1:8080",
-        &format!("BASE=http://{}", running.addr),
+        &format!("BASE=http://{}", app.addr()),
     );
-    let work = dir.path().join("session");
+    let work = app.dir().path().join("session");
     std::fs::create_dir_all(&work).unwrap();
     let run = tokio::process::Command::new("bash")
         .args(["-euo", "pipefail", "-c", &script])
@@ -76,5 +75,5 @@ async fn the_readme_curl_session_works_as_pasted() {
         stdout.contains("/counterweights/0/"),
         "the 422 names the field"
     );
-    shutdown(running).await;
+    app.shutdown().await;
 }
