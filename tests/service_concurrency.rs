@@ -7,7 +7,7 @@ use serde_json::Value;
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeSet, HashMap};
 use std::time::{Duration, Instant};
-use support::{Http, TempDir, list_all, shutdown, start, strip_elapsed, truncate};
+use support::{TestApp, strip_elapsed, truncate};
 
 /// A quick balancing job (2000 Hz sampling, analyses off).
 const QUICK: &str = r#"{"preset": "paper", "analysis": false, "sample_rate_hz": 2000}"#;
@@ -25,9 +25,8 @@ async fn five_hundred_jobs_from_sixteen_clients_all_finish_once() {
     const JOBS: usize = 500;
     const CLIENTS: usize = 16;
     let began = Instant::now();
-    let dir = TempDir::new("concurrency-500");
-    let running = start(&dir).await;
-    let http = Http::new(running.addr);
+    let app = TestApp::spawn().await;
+    let http = app.http;
 
     let mut tasks = Vec::new();
     for c in 0..CLIENTS {
@@ -60,41 +59,14 @@ async fn five_hundred_jobs_from_sixteen_clients_all_finish_once() {
             let deadline = Instant::now() + Duration::from_secs(150);
             let mut done = Vec::with_capacity(share);
             for id in ids {
-                let record = loop {
-                    let r = http
-                        .get(&format!("/v1/jobs/{id}?wait_s=10"))
-                        .await
-                        .unwrap_or_else(|e| panic!("client {c}: GET {id} failed: {e}"));
-                    assert_eq!(r.status, 200, "GET {id}: {}", truncate(&r.text(), 300));
-                    let record = r.json();
-                    let status = record["status"].as_str().expect("status").to_string();
-                    if matches!(status.as_str(), "succeeded" | "failed" | "cancelled") {
-                        break record;
-                    }
-                    assert!(
-                        Instant::now() < deadline,
-                        "client {c}: job {id} still {status} after 150 s"
-                    );
-                };
-                let result = http
-                    .get(&format!("/v1/jobs/{id}/result"))
-                    .await
-                    .unwrap_or_else(|e| panic!("client {c}: GET {id}/result failed: {e}"));
+                let left = deadline.saturating_duration_since(Instant::now());
+                let record = http.wait_until_finished(&id, left).await;
                 assert_eq!(
-                    result.status,
-                    200,
-                    "job {id} ({}) has no result: {}",
-                    record["status"],
-                    truncate(&result.text(), 300)
+                    record["status"], "succeeded",
+                    "client {c}: job {id} has no result: {record}"
                 );
-                assert!(
-                    result
-                        .header("content-type")
-                        .is_some_and(|v| v.starts_with("application/json")),
-                    "result content type {:?}",
-                    result.header("content-type")
-                );
-                let (stripped, n) = strip_elapsed(&result.text());
+                let result = http.result_text(&id).await;
+                let (stripped, n) = strip_elapsed(&result);
                 assert_eq!(n, 1, "job {id}: one elapsed_ms in the result");
                 done.push(Finished {
                     id,
@@ -141,7 +113,7 @@ async fn five_hundred_jobs_from_sixteen_clients_all_finish_once() {
     );
 
     // Pagination lists exactly these jobs, each once, newest first.
-    let listed = list_all(&http, "").await;
+    let listed = http.list_all("").await;
     assert_eq!(listed.len(), JOBS, "the pages hold 500 jobs in all");
     let mut seen: HashMap<String, usize> = HashMap::new();
     for j in &listed {
@@ -162,24 +134,22 @@ async fn five_hundred_jobs_from_sixteen_clients_all_finish_once() {
         "the list is newest first"
     );
     // Filters agree.
-    assert_eq!(list_all(&http, "&status=succeeded").await.len(), JOBS);
-    assert_eq!(list_all(&http, "&status=queued").await.len(), 0);
-    assert_eq!(list_all(&http, "&kind=balance").await.len(), JOBS);
+    assert_eq!(http.list_all("&status=succeeded").await.len(), JOBS);
+    assert_eq!(http.list_all("&status=queued").await.len(), 0);
+    assert_eq!(http.list_all("&kind=balance").await.len(), JOBS);
 
-    shutdown(running).await;
+    app.shutdown().await;
     eprintln!(
         "500 jobs from 16 clients finished in {:.1} s; test took {:.1} s",
         clients_done.as_secs_f64(),
         began.elapsed().as_secs_f64()
     );
-    drop(dir);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn twenty_concurrent_posts_with_one_key_create_one_job() {
-    let dir = TempDir::new("concurrency-idem");
-    let running = start(&dir).await;
-    let http = Http::new(running.addr);
+    let app = TestApp::spawn().await;
+    let http = app.http;
     let key = format!("key-{}", uuid::Uuid::new_v4());
 
     let barrier = std::sync::Arc::new(tokio::sync::Barrier::new(20));
@@ -231,7 +201,7 @@ async fn twenty_concurrent_posts_with_one_key_create_one_job() {
             .all(|v| v == "true")
     );
 
-    let listed = list_all(&http, "").await;
+    let listed = http.list_all("").await;
     assert_eq!(listed.len(), 1, "one job stored: {listed:?}");
     assert_eq!(listed[0]["id"], id.as_str());
 
@@ -252,25 +222,8 @@ async fn twenty_concurrent_posts_with_one_key_create_one_job() {
     assert_eq!(problem["status"], 422, "{problem}");
 
     // Once the job has run, a replay still names it and creates nothing.
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        let r = http
-            .get(&format!("/v1/jobs/{id}?wait_s=5"))
-            .await
-            .expect("GET job");
-        let status = r.json()["status"].as_str().unwrap().to_string();
-        if status == "succeeded" {
-            break;
-        }
-        assert!(
-            !matches!(status.as_str(), "failed" | "cancelled"),
-            "the job ended {status}"
-        );
-        assert!(
-            Instant::now() < deadline,
-            "the job is still {status} after 60 s"
-        );
-    }
+    let record = http.wait_until_finished(&id, Duration::from_secs(60)).await;
+    assert_eq!(record["status"], "succeeded", "the job ended {record}");
     let r = http
         .post_json("/v1/jobs", &[("idempotency-key", &key)], QUICK)
         .await
@@ -281,8 +234,7 @@ async fn twenty_concurrent_posts_with_one_key_create_one_job() {
     assert_eq!(record["id"], id.as_str());
     assert_eq!(record["status"], "succeeded");
     assert_eq!(record["attempt"], 1);
-    assert_eq!(list_all(&http, "").await.len(), 1, "still one job");
+    assert_eq!(http.list_all("").await.len(), 1, "still one job");
 
-    shutdown(running).await;
-    drop(dir);
+    app.shutdown().await;
 }

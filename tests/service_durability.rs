@@ -8,7 +8,7 @@ use sqlx::Row;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::str::FromStr;
 use std::time::{Duration, Instant};
-use support::{Http, Server, TempDir, assert_same_result, dcr_run, list_all, truncate};
+use support::{Server, TempDir, assert_same_result, dcr_run, truncate};
 
 const BIN: &str = env!("CARGO_BIN_EXE_dcr");
 const FLAGS: [&str; 4] = ["--workers", "2", "--lease-s", "2"];
@@ -65,7 +65,7 @@ async fn kill_9_loses_no_accepted_job() {
 
     let mut first = Server::start(dir.path(), &database, "first", &FLAGS);
     first.wait_healthy(Duration::from_secs(30)).await;
-    let http = Http::new(first.addr);
+    let http = first.http;
 
     // Submit 50 jobs, slow ones first in every three so the queue backs up.
     let mut accepted: Vec<(String, usize)> = Vec::new();
@@ -100,7 +100,7 @@ async fn kill_9_loses_no_accepted_job() {
     let watching = Instant::now();
     let deadline = watching + Duration::from_secs(30);
     let (running_snapshot, queued_snapshot) = loop {
-        let jobs = list_all(&http, "").await;
+        let jobs = http.list_all("").await;
         let now = chrono::Utc::now();
         assert_eq!(jobs.len(), 50, "the list holds every accepted job");
         let of = |s: &str| -> Vec<&Value> { jobs.iter().filter(|j| j["status"] == s).collect() };
@@ -184,33 +184,22 @@ async fn kill_9_loses_no_accepted_job() {
     // Restart on the same database and wait for every job.
     let mut second = Server::start(dir.path(), &database, "second", &FLAGS);
     second.wait_healthy(Duration::from_secs(30)).await;
-    let http = Http::new(second.addr);
+    let http = second.http;
+    assert_eq!(
+        http.list_all("").await.len(),
+        50,
+        "the restarted server lists every accepted job"
+    );
     let deadline = Instant::now() + Duration::from_secs(120);
-    loop {
-        let jobs = list_all(&http, "").await;
+    for (id, _) in &accepted {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let record = http.wait_until_finished(id, left).await;
         assert_eq!(
-            jobs.len(),
-            50,
-            "the restarted server lists every accepted job"
-        );
-        let bad: Vec<&Value> = jobs
-            .iter()
-            .filter(|j| j["status"] == "failed" || j["status"] == "cancelled")
-            .collect();
-        assert!(
-            bad.is_empty(),
-            "jobs ended badly after the restart: {bad:?}"
-        );
-        let done = jobs.iter().filter(|j| j["status"] == "succeeded").count();
-        if done == 50 {
-            break;
-        }
-        assert!(
-            Instant::now() < deadline,
-            "only {done} of 50 jobs succeeded within 120 s of the restart:\n{}",
+            record["status"],
+            "succeeded",
+            "job {id} ended badly after the restart: {record}\n{}",
             second.log_tail()
         );
-        tokio::time::sleep(Duration::from_millis(100)).await;
     }
     let recovered_in = killed_at.elapsed();
 
