@@ -3,8 +3,8 @@
 
 mod support;
 
-use dcr::jobs::JobStore;
-use dcr::jobs::sqlite::SqliteStore;
+use dcr::queue::JobStore;
+use dcr::queue::sqlite::SqliteStore;
 use sqlx::sqlite::{SqliteConnectOptions, SqlitePoolOptions};
 use std::str::FromStr;
 

@@ -4,9 +4,10 @@
 
 mod support;
 
-use dcr::jobs::postgres::PgStore;
-use dcr::jobs::sqlite::SqliteStore;
-use dcr::jobs::*;
+use dcr::domain::{ErrorCode, JobKind};
+use dcr::queue::postgres::PgStore;
+use dcr::queue::sqlite::SqliteStore;
+use dcr::queue::*;
 use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::Duration;
@@ -71,13 +72,14 @@ conformance!(
     cancel_and_release,
     pruning_keeps_unfinished_jobs,
     nodes_share_one_queue,
+    documents_are_kept_per_tenant,
 );
 
 fn new_job(id: &str, tenant: &str) -> NewJob {
     NewJob {
         id: id.into(),
         tenant: tenant.into(),
-        kind: "balance".into(),
+        kind: JobKind::Balance,
         document: format!("{{\"doc\": \"{id}\"}}"),
         idempotency_key: None,
         request_hash: format!("hash-{id}"),
@@ -99,7 +101,7 @@ fn progress(iteration: u64) -> JobProgress {
         max_iters: 100,
         evaluations: iteration * 3,
         best_objective: Some(0.5),
-        phase: "optimise".into(),
+        phase: Phase::Optimise,
     }
 }
 
@@ -119,10 +121,10 @@ async fn insert_get_list_and_tenants(backend: &Backend) {
     let store = backend.open().await;
     let r = created(&store, new_job("a", "t")).await;
     assert_eq!(
-        (r.status, r.attempt, r.kind.as_str()),
-        (Status::Queued, 0, "balance")
+        (r.status, r.attempt, r.kind),
+        (Status::Queued, 0, JobKind::Balance)
     );
-    assert_eq!(r.progress.phase, "queued");
+    assert_eq!(r.progress.phase, Phase::Queued);
     assert!(r.started_at.is_none() && r.finished_at.is_none());
     for id in ["b", "c", "d", "e"] {
         created(&store, new_job(id, "t")).await;
@@ -156,6 +158,12 @@ async fn insert_get_list_and_tenants(backend: &Backend) {
     // Filters.
     let claim = store.claim("w", 60_000).await.unwrap().unwrap();
     assert_eq!(claim.id, "a");
+    // Claimed, nothing reported yet: the phase is `running`.
+    let claimed = store.get("t", "a").await.unwrap().unwrap();
+    assert_eq!(
+        (claimed.status, claimed.progress.phase),
+        (Status::Running, Phase::Running)
+    );
     let q = ListQuery {
         tenant: "t".into(),
         status: Some(Status::Running),
@@ -169,7 +177,7 @@ async fn insert_get_list_and_tenants(backend: &Backend) {
     );
     let q = ListQuery {
         tenant: "t".into(),
-        kind: Some("analyze".into()),
+        kind: Some(JobKind::Analyze),
         limit: 10,
         ..ListQuery::default()
     };
@@ -334,7 +342,7 @@ async fn a_stale_attempt_changes_nothing(backend: &Backend) {
     assert_eq!((first.attempt, second.attempt), (1, 2));
     let p = progress(7);
     let error = JobError {
-        code: "solver".into(),
+        code: ErrorCode::Solver,
         message: "stale".into(),
     };
     assert_eq!(
@@ -350,7 +358,8 @@ async fn a_stale_attempt_changes_nothing(backend: &Backend) {
     );
     assert!(!store.fail("s", 1, &error).await.unwrap());
     assert!(!store.mark_cancelled("s", 1).await.unwrap());
-    assert!(!store.release("s", 1).await.unwrap());
+    assert!(!store.release("s", 1, Release::Refunded).await.unwrap());
+    assert!(!store.release("s", 1, Release::Counted).await.unwrap());
     assert_eq!(status(&store, "s").await, (Status::Running, 2));
     assert_eq!(
         store.heartbeat("s", 2, 60_000).await.unwrap(),
@@ -394,7 +403,7 @@ async fn expired_leases_are_rescued(backend: &Backend) {
         assert_eq!(status(&store, "dying").await, (expected, attempt));
     }
     let failed = store.get("t", "dying").await.unwrap().unwrap();
-    assert_eq!(failed.error.unwrap().code, "lease_expired");
+    assert_eq!(failed.error.unwrap().code, ErrorCode::LeaseExpired);
     assert_eq!(status(&store, "held").await, (Status::Running, 1));
     // A job whose cancel was requested is not rerun when its lease expires.
     created(&store, new_job("doomed", "t")).await;
@@ -443,10 +452,28 @@ async fn cancel_and_release(backend: &Backend) {
     // Release at shutdown: back to the queue without costing an attempt.
     created(&store, new_job("released", "t")).await;
     let c = store.claim("w", 60_000).await.unwrap().unwrap();
-    assert!(store.release("released", c.attempt).await.unwrap());
+    assert!(
+        store
+            .release("released", c.attempt, Release::Refunded)
+            .await
+            .unwrap()
+    );
     assert_eq!(status(&store, "released").await, (Status::Queued, 0));
     let again = store.claim("w", 60_000).await.unwrap().unwrap();
     assert_eq!((again.id.as_str(), again.attempt), ("released", 1));
+    // Released after a failure that may be transient: the attempt stays used.
+    created(&store, new_job("retried", "t")).await;
+    let c = store.claim("w", 60_000).await.unwrap().unwrap();
+    assert_eq!((c.id.as_str(), c.attempt), ("retried", 1));
+    assert!(
+        store
+            .release("retried", c.attempt, Release::Counted)
+            .await
+            .unwrap()
+    );
+    assert_eq!(status(&store, "retried").await, (Status::Queued, 1));
+    let again = store.claim("w", 60_000).await.unwrap().unwrap();
+    assert_eq!((again.id.as_str(), again.attempt), ("retried", 2));
 }
 
 async fn pruning_keeps_unfinished_jobs(backend: &Backend) {
@@ -462,7 +489,7 @@ async fn pruning_keeps_unfinished_jobs(backend: &Backend) {
         .unwrap();
     let c = store.claim("w", 60_000).await.unwrap().unwrap();
     let error = JobError {
-        code: "solver".into(),
+        code: ErrorCode::Solver,
         message: "x".into(),
     };
     store.fail(&c.id, c.attempt, &error).await.unwrap();
@@ -514,5 +541,33 @@ async fn nodes_share_one_queue(backend: &Backend) {
     assert!(
         got.contains(&Signal::Changed("x".into(), Status::Running)),
         "{got:?}"
+    );
+}
+
+/// The document a job runs from is kept with it, for its tenant only, in every state.
+async fn documents_are_kept_per_tenant(backend: &Backend) {
+    let store = backend.open().await;
+    created(&store, new_job("d", "t")).await;
+    let document = |tenant: &'static str, id: &'static str| {
+        let store = store.clone();
+        async move { store.document(tenant, id).await.unwrap() }
+    };
+    assert_eq!(
+        document("t", "d").await.as_deref(),
+        Some("{\"doc\": \"d\"}")
+    );
+    assert!(document("u", "d").await.is_none());
+    assert!(document("t", "missing").await.is_none());
+    let c = store.claim("w", 60_000).await.unwrap().unwrap();
+    assert_eq!(c.document, "{\"doc\": \"d\"}");
+    assert!(
+        store
+            .complete(&c.id, c.attempt, "{}", &progress(100))
+            .await
+            .unwrap()
+    );
+    assert_eq!(
+        document("t", "d").await.as_deref(),
+        Some("{\"doc\": \"d\"}")
     );
 }
