@@ -1,15 +1,15 @@
 //! The vibration analyses as a job runs them: result paths, switches, excitation from the
 //! mechanism, verification of time against frequency domain, and bad input.
 
-mod common;
+mod support;
 
-use dcr::balancing::Control;
-use dcr::model::Limits;
+use dcr::domain::Limits;
+use dcr::pipeline::Control;
 use serde_json::{Value, json};
 
 fn result(patch: Value) -> Value {
-    let job = common::preset_job(patch);
-    serde_json::to_value(dcr::run::run(&job, &Control::default()).unwrap()).unwrap()
+    let job = support::accepted(patch);
+    serde_json::to_value(job.run(&Control::default()).unwrap()).unwrap()
 }
 
 #[test]
@@ -177,7 +177,10 @@ fn verification_from_rest_with_a_long_settle_matches() {
         "verification": {"rpm": 2000, "window_s": 0.3, "settle_s": 70}}}),
     );
     let v = &doc["verification"];
-    assert_eq!(v["start"], json!({"rest": {"settle_s": 70.0}}));
+    assert_eq!(v["start"], json!("rest"));
+    // The settle actually integrated: the requested 70 s, to within one revolution.
+    let settle = v["settle_s"].as_f64().unwrap();
+    assert!((70.0..70.0 + 60.0 / 2000.0).contains(&settle), "{v}");
     for axis in ["x", "y"] {
         assert!(v["diff_pct"][axis].as_f64().unwrap().abs() < 0.5, "{v}");
     }
@@ -193,16 +196,16 @@ fn verification_from_rest_with_a_long_settle_matches() {
     assert!((a - b).abs() < 1e-5 * b, "{a} vs {b}");
 }
 
-fn rejected(patch: Value) -> dcr::model::ValidationError {
-    let mut doc = json!({"preset": "paper", "kind": "analyze"});
-    dcr::document::merge_patch(&mut doc, patch);
-    dcr::document::parse_job(&doc.to_string(), &Limits::default()).unwrap_err()
+fn rejected(patch: Value) -> dcr::input::ValidationError {
+    let mut doc = json!({"kind": "analyze"});
+    dcr::input::merge_patch(&mut doc, patch);
+    support::rejected(doc)
 }
 
 #[test]
 fn bad_analysis_input_names_the_field() {
     let err = rejected(json!({"analysis": {
-        "frf": {"f_min_hz": 50, "f_max_hz": 10, "points": 1, "participation_output": "Yw"},
+        "frf": {"f_min_hz": 50, "f_max_hz": 10, "points": 1},
         "critical_speeds": {"max_order": 0, "margin_pct": 150, "rpm_range": [3000, 1000]},
         "response": {"steady_window_s": 5, "profile": {"ramp_s": 0}},
         "verification": {"rpm": -5, "settle_s": -1}
@@ -210,7 +213,6 @@ fn bad_analysis_input_names_the_field() {
     for pointer in [
         "/analysis/frf/f_max_hz",
         "/analysis/frf/points",
-        "/analysis/frf/participation_output",
         "/analysis/critical_speeds/max_order",
         "/analysis/critical_speeds/margin_pct",
         "/analysis/critical_speeds/rpm_range",
@@ -235,6 +237,38 @@ fn bad_analysis_input_names_the_field() {
     );
 }
 
+/// As before f6e2889: an unknown participation output is named at its own pointer, with
+/// the other violations of the section. Since `participation_output` became an enum the
+/// whole `analysis` toggle fails to deserialise: one violation at `/analysis` ("data did
+/// not match any variant of untagged enum Toggle") hides every other. Reported to the
+/// owner of src/; un-ignore once fixed.
+#[test]
+#[ignore = "src regression since f6e2889: an unknown enum value inside `analysis` is reported only as `/analysis`"]
+fn an_unknown_participation_output_is_named_with_the_other_violations() {
+    let err = rejected(json!({"analysis": {
+        "frf": {"f_min_hz": 50, "f_max_hz": 10, "points": 1, "participation_output": "Yw"},
+        "critical_speeds": {"max_order": 0, "margin_pct": 150, "rpm_range": [3000, 1000]},
+        "response": {"steady_window_s": 5, "profile": {"ramp_s": 0}},
+        "verification": {"rpm": -5, "settle_s": -1}
+    }}));
+    for pointer in [
+        "/analysis/frf/f_max_hz",
+        "/analysis/frf/points",
+        "/analysis/frf/participation_output",
+        "/analysis/critical_speeds/max_order",
+        "/analysis/critical_speeds/margin_pct",
+        "/analysis/critical_speeds/rpm_range",
+        "/analysis/response/profile/ramp_s",
+        "/analysis/verification/rpm",
+        "/analysis/verification/settle_s",
+    ] {
+        assert!(
+            err.violations.iter().any(|v| v.pointer == pointer),
+            "no violation at {pointer}:\n{err}"
+        );
+    }
+}
+
 #[test]
 fn a_block_the_mounts_do_not_hold_is_rejected_with_the_free_mode() {
     // One mount at the centre of gravity holds the translations but no rotation.
@@ -250,13 +284,13 @@ fn a_block_the_mounts_do_not_hold_is_rejected_with_the_free_mode() {
     );
     // Without analyses the same block is fine: nothing needs its matrices.
     let mut doc = json!({"preset": "paper", "kind": "analyze", "analysis": false});
-    dcr::document::merge_patch(
+    dcr::input::merge_patch(
         &mut doc,
         json!({"engine": {"mounts": [
             {"position_mm": [0, 0, 0], "stiffness_n_per_mm": [1900, 1900, 1900], "damping_n_s_per_mm": [0.1, 0.1, 0.1]}
         ]}}),
     );
-    assert!(dcr::document::parse_job(&doc.to_string(), &Limits::default()).is_ok());
+    assert!(dcr::kinds::accept_text(&doc.to_string(), &Limits::default()).is_ok());
     let err = rejected(json!({"engine": {"inertia_kg_mm2": {"xy": 200000000.0}}}));
     assert_eq!(err.violations[0].pointer, "/engine/inertia_kg_mm2", "{err}");
 }

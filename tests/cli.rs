@@ -25,7 +25,7 @@ fn preset_paper_prints_the_reference_preset() {
     let out = dcr(&["preset", "paper"], None);
     assert!(out.status.success());
     let printed: Value = serde_json::from_slice(&out.stdout).unwrap();
-    let shipped: Value = serde_json::from_str(dcr::presets::PAPER).unwrap();
+    let shipped: Value = serde_json::from_str(dcr::input::presets::PAPER).unwrap();
     assert_eq!(printed, shipped);
     assert_eq!(printed["mechanism"]["rocker_joint_mm"], json!(400.0));
 }

@@ -1,12 +1,11 @@
 //! Analytic kinematics against finite differences of the analytic positions, and the
 //! shaking wrench against the momentum it is the rate of change of.
 
-mod common;
+mod support;
 
-use dcr::evaluation::ProfileEvaluation;
+use dcr::domain::{Branch, Link, Linkage};
 use dcr::mechanism::bodies::{body_states, momenta, shaking_wrench};
-use dcr::mechanism::{CrankMotion, Decomposition, FourBarState};
-use dcr::model::{Branch, Link, Linkage};
+use dcr::mechanism::{CrankMotion, Decomposition, FourBarState, ProfileEvaluation};
 use nalgebra::Complex;
 use proptest::prelude::*;
 use serde_json::json;
@@ -92,7 +91,7 @@ proptest! {
 /// leaves a margin and is far below any missing term of the wrench.
 #[test]
 fn wrench_is_minus_rate_of_momentum_on_a_ramp() {
-    let job = common::preset_job(json!({
+    let job = support::preset_job(json!({
         "kind": "analyze",
         "mechanism": {"layout": [
             {"origin_mm": [-200, 30], "rotation_deg": 20, "z_mm": {"crank": 60, "coupler": 45, "rocker": 30}, "phase_deg": 0},
@@ -157,7 +156,7 @@ fn wrench_is_minus_rate_of_momentum_on_a_ramp() {
 
 #[test]
 fn constant_speed_motion_has_no_angular_acceleration() {
-    let job = common::preset_job(json!({"kind": "analyze"}));
+    let job = support::preset_job(json!({"kind": "analyze"}));
     let m: CrankMotion = job.cs.crank_motion(0.1);
     assert_eq!(m.acceleration, 0.0);
     assert!((m.speed - 2000.0 * std::f64::consts::TAU / 60.0).abs() < 1e-12);
@@ -167,7 +166,7 @@ fn constant_speed_motion_has_no_angular_acceleration() {
 /// with a sample count that leaves a partial last block and a ramp that ends mid-block.
 #[test]
 fn decomposition_matches_the_body_sum_at_every_sample() {
-    let job = common::preset_job(json!({
+    let job = support::preset_job(json!({
         "kind": "analyze",
         "sample_rate_hz": 997,
         "speeds": {"vs": {"from_rpm": 300, "to_rpm": 4000, "ramp_s": 0.3111, "hold_s": 0.2}},

@@ -1,9 +1,8 @@
 //! Closed forms of the shaking wrench and the RMS tables.
 
-mod common;
+mod support;
 
-use dcr::evaluation::{Evaluations, ProfileEvaluation};
-use dcr::mechanism::Decomposition;
+use dcr::mechanism::{Decomposition, Evaluations, ProfileEvaluation};
 use proptest::prelude::*;
 use serde_json::json;
 
@@ -15,7 +14,7 @@ fn cw(name: &str, mechanism: u8, link: &str, radius: f64, angle: f64) -> serde_j
 /// mass moves on a circle, so |F| = m r ω² exactly, at every sample.
 #[test]
 fn lone_crank_mass_gives_m_r_omega_squared() {
-    let job = common::preset_job(json!({
+    let job = support::preset_job(json!({
         "kind": "analyze",
         "counterweights": [cw("c", 1, "crank", 123.0, 37.0)],
         "speeds": {"cs": {"rpm": 3000, "revolutions": 4}}
@@ -46,7 +45,7 @@ fn lone_crank_mass_gives_m_r_omega_squared() {
 /// |T|² = (m |a| P1)² + (2 m r² α)² with |a| = r √(ω⁴ + α²).
 #[test]
 fn twin_180_crank_masses_leave_a_pure_couple() {
-    let job = common::preset_job(json!({
+    let job = support::preset_job(json!({
         "kind": "analyze",
         "counterweights": [cw("a", 1, "crank", 90.0, 180.0), cw("b", 2, "crank", 90.0, 180.0)]
     }));
@@ -90,7 +89,7 @@ proptest! {
         crank_angle in 0.0f64..360.0,
         rocker_angle in 0.0f64..360.0,
     ) {
-        let job = common::preset_job(json!({
+        let job = support::preset_job(json!({
             "kind": "analyze",
             "mechanism": {"layout": "mirrored"},
             "counterweights": [
@@ -126,7 +125,7 @@ fn full_force_balance_masses() -> [f64; 4] {
 
 #[test]
 fn full_force_balance_removes_the_shaking_force() {
-    let job = common::preset_job(json!({"kind": "analyze"}));
+    let job = support::preset_job(json!({"kind": "analyze"}));
     let masses = full_force_balance_masses();
     let evals = Evaluations::new(&job);
     for eval in [&evals.vs, &evals.cs] {
@@ -158,7 +157,7 @@ proptest! {
     /// any masses, to rounding; the reference is a plain sequential sum of the series.
     #[test]
     fn rms_forms_match_direct_summation(masses in prop::array::uniform4(0.0f64..10.0)) {
-        let job = common::preset_job(json!({"kind": "analyze", "speeds": {"vs": {"ramp_s": 0.2}}}));
+        let job = support::preset_job(json!({"kind": "analyze", "speeds": {"vs": {"ramp_s": 0.2}}}));
         let eval = ProfileEvaluation::new(&job, job.vs);
         let (forms, direct) = (eval.forms().table(&masses), eval.decomposition.rms(&masses));
         let d = &eval.decomposition;
