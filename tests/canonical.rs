@@ -190,12 +190,12 @@ async fn the_list_filters_by_kind_and_names_a_bad_filter() {
             .map(|j| j["id"].as_str().unwrap().to_string())
             .collect()
     };
-    assert_eq!(ids(app.list_all("&kind=analyze").await), [analyze.clone()]);
-    assert_eq!(ids(app.list_all("&kind=balance").await), [balance.clone()]);
+    assert_eq!(ids(app.list_all("&kind=analyze").await), [analyze.as_str()]);
+    assert_eq!(ids(app.list_all("&kind=balance").await), [balance.as_str()]);
     assert_eq!(app.list_all("").await.len(), 2);
     assert_eq!(
         ids(app.list_all("&kind=analyze&status=succeeded").await),
-        [analyze]
+        [analyze.as_str()]
     );
     for (query, parameter) in [("kind=bogus", "kind"), ("status=bogus", "status")] {
         let body = app
