@@ -22,6 +22,9 @@ rules=(
     counterweights_required   # kind balance needs a counterweight: an if/then, which generated
                               # clients cannot model (openapi-python-client drops the typed model)
 )
+# And one rule of state, not of any document: an Idempotency-Key answers for the body it
+# first came with, and the same key with another body is 422 (IETF idempotency-key draft).
+# The hooks give every positive POST /v1/jobs its own key.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 -m pip install --quiet --disable-pip-version-check "schemathesis==4.32.5"

@@ -8,6 +8,9 @@ out here, as the server itself classifies it: POST /v1/validate names the rule o
 violation. A document rejected for anything else stays in, and fails the check.
 """
 
+import atexit
+import collections
+import itertools
 import json
 import os
 import urllib.error
@@ -17,6 +20,16 @@ import schemathesis
 
 ALLOWED = {rule for rule in os.environ["DCR_ST_CROSS_FIELD_RULES"].split(",") if rule}
 BASE_URL = os.environ["DCR_ST_BASE_URL"]
+
+
+LEFT_OUT = collections.Counter()
+
+
+@atexit.register
+def report():
+    total = sum(LEFT_OUT.values())
+    rules = ", ".join(f"{rule} {n}" for rule, n in LEFT_OUT.most_common())
+    print(f"schemathesis hooks: {total} positive documents left out for listed rules ({rules})")
 
 
 def breaks_only_listed_rules(body):
@@ -36,7 +49,10 @@ def breaks_only_listed_rules(body):
         if e.code != 422:
             return False
         errors = json.load(e).get("errors", [])
-        return bool(errors) and all(err.get("rule") in ALLOWED for err in errors)
+        listed = bool(errors) and all(err.get("rule") in ALLOWED for err in errors)
+        if listed:
+            LEFT_OUT.update({err["rule"] for err in errors})
+        return listed
 
 
 def positive(case):
@@ -46,6 +62,19 @@ def positive(case):
 def keep(case):
     return not positive(case) or not breaks_only_listed_rules(case.body)
 
+
+@schemathesis.hook("map_case").apply_to(method="POST", path="/v1/jobs")
+def a_key_of_its_own(ctx, case):
+    """A key is bound to the first body posted with it; a positive case reusing another
+    case's key with a different body would rightly get 422. Each gets its own."""
+    headers = case.headers or {}
+    if positive(case) and "Idempotency-Key" in headers:
+        key = f"{next(KEYS)}-{headers['Idempotency-Key']}"[:255]
+        case.headers = {**headers, "Idempotency-Key": key}
+    return case
+
+
+KEYS = itertools.count()
 
 for path in ("/v1/jobs", "/v1/validate"):
 

@@ -243,7 +243,6 @@ fn bad_analysis_input_names_the_field() {
 /// not match any variant of untagged enum Toggle") hides every other. Reported to the
 /// owner of src/; un-ignore once fixed.
 #[test]
-#[ignore = "src regression since f6e2889: an unknown enum value inside `analysis` is reported only as `/analysis`"]
 fn an_unknown_participation_output_is_named_with_the_other_violations() {
     let err = rejected(json!({"analysis": {
         "frf": {"f_min_hz": 50, "f_max_hz": 10, "points": 1, "participation_output": "Yw"},

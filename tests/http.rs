@@ -178,7 +178,6 @@ async fn bad_input_gets_a_problem_naming_the_field_and_never_5xx() {
 /// is a deserialisation error that hides every other violation (only
 /// `/counterweights/0/link` is listed). Reported to the owner of src/; un-ignore once fixed.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "src regression since f6e2889: an unknown enum value hides the other violations"]
 async fn an_unknown_link_is_listed_with_every_other_violation() {
     let s = app(|_| {}).await;
     let doc = json!({"preset": "paper", "mechanism": {"rocker_joint_mm": 640.3}, "sample_rate_hz": -1, "counterweights": [
@@ -527,7 +526,6 @@ async fn finished_jobs_are_pruned_after_the_retention_age() {
 /// The committed openapi/openapi.json is what the service serves (clients, the portal's
 /// schema checks and scripts/schemathesis.sh read the file).
 #[test]
-#[ignore = "openapi/openapi.json predates f6e2889 (BalanceDto, ModeDto, …): regenerate it"]
 fn the_committed_openapi_is_current() {
     let committed =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json"))
@@ -544,7 +542,6 @@ fn the_committed_openapi_is_current() {
 /// record of a cancelled or timed-out job says `phase: optimise`. Reported to the owner of
 /// src/; un-ignore once fixed.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "src bug since f6e2889: a job stopped while optimising keeps phase `optimise`"]
 async fn a_job_stopped_while_optimising_shows_its_final_phase() {
     let s = app(|c| {
         c.workers = Some(1);

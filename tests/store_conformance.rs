@@ -200,7 +200,14 @@ async fn insert_get_list_and_tenants(backend: &Backend) {
     assert!(store.result("u", "a").await.unwrap().is_none());
     let done = store.get("t", "a").await.unwrap().unwrap();
     assert_eq!(done.status, Status::Succeeded);
-    assert_eq!(done.progress, progress(100));
+    // The counters as the worker last reported them; the phase the status implies.
+    assert_eq!(
+        done.progress,
+        JobProgress {
+            phase: Phase::Done,
+            ..progress(100)
+        }
+    );
     assert!(done.started_at.is_some() && done.finished_at.is_some());
 }
 

@@ -60,11 +60,15 @@ fn non_finite_numbers_are_rejected() {
         err.violations[0].message.contains("malformed JSON"),
         "{err}"
     );
-    // Overflow in the SI conversion (N/mm → N/m) is caught as non-finite.
+    // A value that would overflow in SI (N/mm → N/m) is out of its range first.
     let err = check(
         json!({"engine": {"mounts": [{"position_mm": [0, 0, 0], "stiffness_n_per_mm": [1.7e308, 1, 1], "damping_n_s_per_mm": [0, 0, 0]}]}}),
     );
-    assert_violation(&err, "/engine/mounts/0/stiffness_n_per_mm", "finite");
+    assert_violation(
+        &err,
+        "/engine/mounts/0/stiffness_n_per_mm/0",
+        "must be >= 0 and <= 1e12, got 1.7e308",
+    );
 }
 
 #[test]
@@ -175,7 +179,6 @@ fn counterweights_name_a_known_link_and_mechanism() {
 /// deserialisation error ("unknown variant `piston`, expected one of …") and the only
 /// violation reported. Reported to the owner of src/; un-ignore once fixed.
 #[test]
-#[ignore = "src regression since f6e2889: an unknown enum value hides the other violations"]
 fn an_unknown_link_is_reported_with_the_other_violations() {
     let err = check(json!({"counterweights": [
         {"name": "a", "mechanism": 3, "link": "crank", "radius_mm": 100, "angle_deg": 0},

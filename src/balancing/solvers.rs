@@ -95,6 +95,9 @@ pub enum SolveError {
     Solver(String),
 }
 
+/// Design variables a solve may have (its stack buffers hold this many).
+pub const MAX_VARIABLES: usize = 64;
+
 const HISTORY_CAP: usize = 500;
 const STALL_ITERS: u64 = 50;
 const MAX_RESTARTS: u32 = 20;
@@ -242,7 +245,7 @@ impl Reduced<'_> {
     fn cost_of(&self, x: &[f64]) -> f64 {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         // A stack buffer: this runs for every evaluation, an allocation would dominate.
-        let mut buffer = [0.0; crate::domain::MAX_COUNTERWEIGHTS];
+        let mut buffer = [0.0; MAX_VARIABLES];
         let masses = &mut buffer[..self.mapping.template.len()];
         self.mapping.fill_masses(x, masses);
         let v = self.objective.value(masses);
@@ -424,6 +427,13 @@ pub fn solve(
     budget: &SolverBudget,
     control: &Control,
 ) -> Result<SolverReport, SolveError> {
+    if bounds.dim() > MAX_VARIABLES || initial.len() != bounds.dim() {
+        return Err(SolveError::Solver(format!(
+            "{} variables with {} initial values: at most {MAX_VARIABLES}, one initial each",
+            bounds.dim(),
+            initial.len()
+        )));
+    }
     let started = Instant::now();
     let free: Vec<usize> = (0..bounds.dim())
         .filter(|&i| bounds.upper[i] > bounds.lower[i])

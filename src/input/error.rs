@@ -131,8 +131,38 @@ impl Checker {
         if range.contains(value) {
             true
         } else {
-            self.fail(pointer, format!("{}, got {value}", range.rule()));
+            let shown = super::ranges::number(value);
+            self.fail(pointer, format!("{}, got {shown}", range.rule()));
             false
+        }
+    }
+
+    /// The value of a name of a closed set, or a violation naming `what` and the names
+    /// `options` has (and then `fallback`, so that checking goes on).
+    pub fn choice<T: Clone + serde::Serialize>(
+        &mut self,
+        pointer: &str,
+        value: &super::de::Choice<T>,
+        what: &str,
+        options: &[T],
+        fallback: T,
+    ) -> T {
+        match value {
+            super::de::Choice::Known(t) => t.clone(),
+            super::de::Choice::Unknown(name) => {
+                let names: Vec<String> = options
+                    .iter()
+                    .filter_map(|o| serde_json::to_value(o).ok()?.as_str().map(String::from))
+                    .collect();
+                self.fail(
+                    pointer,
+                    format!(
+                        "unknown {what} '{name}': must be one of {}",
+                        names.join(", ")
+                    ),
+                );
+                fallback
+            }
         }
     }
 

@@ -4,6 +4,7 @@
 //! sees a wire type, except the report, which echoes settings as the document gave them.
 
 pub mod canonical;
+pub mod de;
 pub mod error;
 pub mod merge;
 pub mod presets;

@@ -65,10 +65,20 @@ impl Range {
 
     /// The rule in words, e.g. "must be > 0 and <= 1000000".
     pub fn rule(&self) -> String {
-        let lo = (self.lo > f64::NEG_INFINITY)
-            .then(|| format!("{} {}", if self.lo_open { ">" } else { ">=" }, self.lo));
-        let hi = (self.hi < f64::INFINITY)
-            .then(|| format!("{} {}", if self.hi_open { "<" } else { "<=" }, self.hi));
+        let lo = (self.lo > f64::NEG_INFINITY).then(|| {
+            format!(
+                "{} {}",
+                if self.lo_open { ">" } else { ">=" },
+                number(self.lo)
+            )
+        });
+        let hi = (self.hi < f64::INFINITY).then(|| {
+            format!(
+                "{} {}",
+                if self.hi_open { "<" } else { "<=" },
+                number(self.hi)
+            )
+        });
         match (lo, hi) {
             (Some(lo), Some(hi)) => format!("must be {lo} and {hi}"),
             (Some(one), None) | (None, Some(one)) => format!("must be {one}"),
@@ -107,6 +117,17 @@ impl Range {
             .items(self.number())
             .min_items(Some(n))
             .max_items(Some(n))
+    }
+}
+
+/// A number as a message shows it: plain up to 1e6, with an exponent beyond (Rust's `{}`
+/// would print 1.7e308 with 308 digits).
+pub fn number(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && (a >= 1e7 || a < 1e-4) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
@@ -278,6 +299,10 @@ mod tests {
         assert!(MARGIN_PCT.contains(0.0) && !MARGIN_PCT.contains(100.0));
         assert!(!ANGLE_DEG.contains(f64::NAN) && ANGLE_DEG.contains(-1e300));
         assert_eq!(LENGTH_MM.rule(), "must be > 0 and <= 1000000");
+        assert_eq!(STIFFNESS_N_PER_MM.rule(), "must be >= 0 and <= 1e12");
+        assert_eq!(number(1.7e308), "1.7e308");
+        assert_eq!(number(5e-324), "5e-324");
+        assert_eq!(number(-2.5), "-2.5");
         assert_eq!(DURATION_S.rule(), "must be > 0");
         assert_eq!(ANGLE_DEG.rule(), "must be a finite number");
     }

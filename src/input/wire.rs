@@ -6,6 +6,7 @@
 //! An optional field is absent or has a value: `null` is rejected before these types
 //! see the document ([`super::merge`]), so no field is declared nullable.
 
+pub use super::de::Choice;
 use crate::domain::{Branch, JobKind, Link, Metric, Normalize, Output, Profile, Solver};
 use serde::{Deserialize, Serialize};
 use utoipa::openapi::schema::{ArrayBuilder, OneOfBuilder};
@@ -124,8 +125,8 @@ pub struct MechanismDto {
     pub links: LinksDto,
 }
 
-/// `layout`: a preset name or a list of placements.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+/// `layout`: a preset name or a list of placements (read by [`super::de`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum LayoutDto {
     Preset(LayoutPreset),
@@ -194,8 +195,8 @@ pub struct PlacementDto {
     pub phase_deg: f64,
 }
 
-/// `z_mm`: one plane for the whole mechanism or one per link.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+/// `z_mm`: one plane for the whole mechanism or one per link (read by [`super::de`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum PlanesDto {
     Uniform(f64),
@@ -267,7 +268,8 @@ pub struct CounterweightDto {
     /// 1 or 2.
     #[schema(schema_with = crate::input::ranges::integers::mechanism)]
     pub mechanism: i64,
-    pub link: Link,
+    #[schema(value_type = Link)]
+    pub link: Choice<Link>,
     #[schema(schema_with = crate::input::ranges::length_mm)]
     pub radius_mm: f64,
     pub angle_deg: f64,
@@ -454,7 +456,7 @@ impl Default for ObjectiveDto {
 
 /// An analysis switch: `false` turns it off, `true` runs it with defaults, an object
 /// runs it with those settings.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 #[serde(untagged)]
 pub enum Toggle<T> {
     Switch(bool),
@@ -520,7 +522,8 @@ pub struct FrfDto {
     pub full_matrix: bool,
     /// The output the modal participation is computed for.
     #[serde(default)]
-    pub participation_output: Output,
+    #[schema(value_type = Output)]
+    pub participation_output: Choice<Output>,
 }
 
 fn default_f_min() -> f64 {
@@ -541,7 +544,7 @@ impl Default for FrfDto {
             points: default_frf_points(),
             point_mm: None,
             full_matrix: false,
-            participation_output: Output::default(),
+            participation_output: Choice::default(),
         }
     }
 }

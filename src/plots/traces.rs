@@ -118,9 +118,12 @@ fn by_axis<T>(v: &Xyz<T>, axis: Axis) -> &T {
     }
 }
 
+/// A case's series to draw: its x values and its value per axis.
+type AxisSeries<'a> = (Case, &'a [f64], &'a Xyz<Vec<f64>>);
+
 /// One panel per engine axis, one series per response case.
 fn axis_panels<'a>(
-    cases: &[(Case, &'a [f64], &'a Xyz<Vec<f64>>)],
+    cases: &[AxisSeries<'a>],
     x_label: &str,
     y_label: impl Fn(&str) -> String,
     natural_hz: &[f64],

@@ -95,19 +95,29 @@ impl JobRow {
             |what: &str, e: serde_json::Error| StoreError::Corrupt(format!("{what}: {e}"));
         let status = Status::parse(&self.status)
             .ok_or_else(|| StoreError::Corrupt(format!("status '{}'", self.status)))?;
+        // The phase its status implies: only a running job's worker reports finer ones,
+        // and progress a stopped job last reported stays as it was.
+        let implied = match status {
+            Status::Queued => Phase::Queued,
+            Status::Running => Phase::Running,
+            Status::Succeeded => Phase::Done,
+            Status::Failed => Phase::Failed,
+            Status::Cancelled => Phase::Cancelled,
+        };
+        let progress = match &self.progress {
+            Some(p) => {
+                let mut p: JobProgress =
+                    serde_json::from_str(p).map_err(|e| corrupt("progress", e))?;
+                if status != Status::Running {
+                    p.phase = implied;
+                }
+                p
+            }
+            None => JobProgress::at(implied),
+        };
         Ok(JobRecord {
             status,
-            progress: match &self.progress {
-                Some(p) => serde_json::from_str(p).map_err(|e| corrupt("progress", e))?,
-                // Nothing reported yet: the phase its status implies.
-                None => JobProgress::at(match status {
-                    Status::Queued => Phase::Queued,
-                    Status::Running => Phase::Running,
-                    Status::Succeeded => Phase::Done,
-                    Status::Failed => Phase::Failed,
-                    Status::Cancelled => Phase::Cancelled,
-                }),
-            },
+            progress,
             error: match &self.error {
                 Some(e) => Some(serde_json::from_str(e).map_err(|e| corrupt("error", e))?),
                 None => None,

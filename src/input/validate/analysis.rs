@@ -63,7 +63,13 @@ pub(crate) fn check_analysis(
             points: f.points,
             point: f.point_mm.map(|p| Vector3::from(p) * MM),
             full_matrix: f.full_matrix,
-            participation_output: f.participation_output,
+            participation_output: ck.choice(
+                &format!("{at}/participation_output"),
+                &f.participation_output,
+                "output",
+                &Output::ALL,
+                Output::Yx,
+            ),
         }
     });
     let critical_speeds = a.critical_speeds.settings().map(|c| {

@@ -214,7 +214,7 @@ pub(super) fn check_counterweights(
                     format!("unknown mechanism {}: must be 1 or 2", w.mechanism),
                 );
             }
-            let link = w.link;
+            let link = ck.choice(&format!("{at}/link"), &w.link, "link", &Link::ALL, Link::Crank);
             if ck.within(&format!("{at}/radius_mm"), w.radius_mm, &LENGTH_MM)
                 && link == Link::Rocker
                 && w.radius_mm > m.rocker_mm

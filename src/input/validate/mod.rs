@@ -79,10 +79,11 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
         );
     }
     let balance = balance::check_balance(&mut ck, &doc.balance, limits);
-    if ck.is_clean() && analysis.needs_block() {
-        if let Err(e) = engine::check_block(&block) {
-            ck.extend(e);
-        }
+    if ck.is_clean()
+        && analysis.needs_block()
+        && let Err(e) = engine::check_block(&block)
+    {
+        ck.extend(e);
     }
     ck.finish(|| Validated {
         kind: doc.kind,

@@ -23,7 +23,7 @@ pub struct JobList {
     pub jobs: Vec<JobRecord>,
     /// Pass as `cursor` for the next page; absent on the last page.
     #[serde(skip_serializing_if = "Option::is_none")]
-    #[schema(required = false)]
+    #[schema(required = false, nullable = false)]
     pub next_cursor: Option<String>,
 }
 
@@ -52,7 +52,9 @@ pub struct ListParams {
     pub status: Option<String>,
     #[param(value_type = Option<JobKind>)]
     pub kind: Option<String>,
-    /// From `next_cursor` of the previous page.
+    /// From `next_cursor` of the previous page: the creation time (ms) and id of the
+    /// last job seen, `MS_ID`.
+    #[param(pattern = "^[0-9]{1,18}_")]
     pub cursor: Option<String>,
     /// Page size, 1…200 (default 50).
     #[param(minimum = 1, maximum = 200)]
@@ -337,7 +339,7 @@ pub async fn get_document(
         stored
     } else {
         // Accepted before documents were canonical: resolved as when it was posted.
-        let job = crate::kinds::load(&stored, &crate::domain::Limits::default()).map_err(|e| {
+        let job = crate::kinds::load(&stored, &state.limits).map_err(|e| {
             ApiError::Internal(format!(
                 "the stored document of job {id} no longer validates: {e}"
             ))
@@ -455,9 +457,11 @@ pub async fn list(
     let cursor = match p.cursor.as_deref() {
         None => None,
         Some(c) => {
-            let parsed = c
-                .split_once('_')
-                .and_then(|(ms, id)| Some((ms.parse::<i64>().ok()?, id.to_string())));
+            // The pattern `^[0-9]{1,18}_`: 18 digits always fit an i64.
+            let parsed = c.split_once('_').and_then(|(ms, id)| {
+                let digits = (1..=18).contains(&ms.len()) && ms.bytes().all(|b| b.is_ascii_digit());
+                Some((ms.parse::<i64>().ok().filter(|_| digits)?, id.to_string()))
+            });
             Some(parsed.ok_or_else(|| {
                 ApiError::bad_parameter("cursor", "not a cursor from next_cursor")
             })?)
