@@ -38,7 +38,7 @@ pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
     }
 }
 
-/// A = Rz(rz)·Ry(ry)·Rx(rx) for `orientation_deg: [rx, ry, rz]` (SPEC §1, paper eq. 5).
+/// A = Rz(rz)·Ry(ry)·Rx(rx) for `orientation_deg: [rx, ry, rz]`, paper eq. 5.
 /// A maps a vector from the rotated (local) frame into the engine frame.
 pub fn euler_zyx_deg(angles: [f64; 3]) -> Matrix3<f64> {
     let (sx, cx) = sin_cos_deg(angles[0]);

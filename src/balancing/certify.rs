@@ -1,4 +1,4 @@
-//! The certified optimum over the box (SPEC §3): a deterministic method, independent of
+//! The certified optimum over the box: a deterministic method, independent of
 //! the argmin solvers, with a duality certificate.
 //!
 //! f(μ) = Σ_g w_g · agg_k |r_gk(μ)|, r_gk = b_gk + A_gk μ, is convex. It is minimised by

@@ -1,4 +1,4 @@
-//! Counterweight optimisation (SPEC §3): the objective, the argmin solvers, and the
+//! Counterweight optimisation: the objective, the argmin solvers, and the
 //! certified optimum they are measured against.
 
 pub mod ablation;

@@ -1,4 +1,4 @@
-//! The balancing objective of SPEC §3 (paper eq. 30):
+//! The balancing objective (paper eq. 30):
 //!
 //!   f(μ) = σ1·F̄(μ)/F_ref + σ2·T̄(μ)/T_ref,
 //!

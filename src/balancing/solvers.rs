@@ -1,4 +1,4 @@
-//! The gradient-free solvers of SPEC §3, through argmin 0.11.
+//! The gradient-free solvers, through argmin 0.11.
 //!
 //! - `nelder_mead`: argmin's NelderMead has no bounds, so each free μ_j is the image of
 //!   an unbounded x_j under μ = lo + (hi − lo)(1 + sin x)/2, a smooth surjection onto the

@@ -69,7 +69,7 @@ impl Job {
     }
 }
 
-/// The balancing optimisation (SPEC §3).
+/// The balancing optimisation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BalanceSettings {
     pub mode: Profile,
@@ -116,7 +116,7 @@ impl SolverBudget {
     }
 }
 
-/// The vibration analyses of the block (SPEC §4); each is off when None (or false).
+/// The vibration analyses of the block; each is off when None (or false).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnalysisSettings {
     pub modal: bool,
@@ -205,7 +205,7 @@ impl SpeedProfile {
         }
     }
 
-    /// N = round(duration · fs) samples at t_k = k / fs (SPEC §2); usize::MAX for a
+    /// N = round(duration · fs) samples at t_k = k / fs; usize::MAX for a
     /// duration beyond any count (`as` saturates), 0 for none.
     pub fn sample_count(&self, sample_rate: f64) -> usize {
         let n = (self.duration() * sample_rate).round();

@@ -76,7 +76,7 @@ impl JobKind {
 }
 
 /// An evaluation profile of the shaking wrench: the variable-speed ramp or the constant
-/// speed (SPEC §2). Also the mode a balance optimises over.
+/// speed. Also the mode a balance optimises over.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Profile {
@@ -141,7 +141,7 @@ pub enum VerificationStart {
     PeriodicSteadyState,
 }
 
-/// How the samples of |F(t)| (and |T(t)|) aggregate into F̄ (and T̄) (SPEC §3).
+/// How the samples of |F(t)| (and |T(t)|) aggregate into F̄ (and T̄).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Metric {
@@ -154,7 +154,7 @@ pub enum Metric {
     Peak,
 }
 
-/// What the objective's terms are divided by (SPEC §3).
+/// What the objective's terms are divided by.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Normalize {

@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-/// The engine block: a rigid body on elastic mounts (SPEC §4).
+/// The engine block: a rigid body on elastic mounts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Block {
     /// Mass m (kg).
@@ -57,7 +57,7 @@ impl Link {
     pub const ALL: [Link; 3] = [Link::Crank, Link::Coupler, Link::Rocker];
 }
 
-/// Inertial properties of one link, in its body frame (SPEC §2).
+/// Inertial properties of one link, in its body frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinkBody {
     pub mass: f64,
@@ -137,7 +137,7 @@ pub struct Counterweight {
     pub mass: f64,
 }
 
-/// Crank speed over time (SPEC §2, paper eq. 31).
+/// Crank speed over time, paper eq. 31.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SpeedProfile {
     /// Constant ω (rad/s) for `duration` seconds.

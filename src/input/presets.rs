@@ -1,6 +1,6 @@
 //! Built-in presets, embedded in the binary: a user's clone has no `../shared`.
 
-/// The paper's Table 1 plus the values the paper omits (SPEC, `paper-preset.json`).
+/// The paper's Table 1 plus the values the paper omits (the reference configuration).
 pub const PAPER: &str = include_str!("../../presets/paper.json");
 
 /// Names of the built-in presets.

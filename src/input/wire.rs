@@ -1,4 +1,4 @@
-//! The job document as it travels: serde types named exactly as SPEC §1–5 and the
+//! The job document as it travels: serde types named exactly as the specification and the
 //! `paper` preset name them, with the unit in every field name. Nothing here is
 //! validated beyond its JSON type (and the ranges its schema states); [`super::validate`]
 //! turns it into domain types.
@@ -375,7 +375,7 @@ impl Default for CsDto {
     }
 }
 
-/// `balance`: what to optimise and how (SPEC §3).
+/// `balance`: what to optimise and how.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct BalanceDto {
@@ -480,7 +480,7 @@ impl<T> Default for Toggle<T> {
     }
 }
 
-/// `analysis`: the vibration analyses of the block on its mounts (SPEC §4), all on by
+/// `analysis`: the vibration analyses of the block on its mounts, all on by
 /// default.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]

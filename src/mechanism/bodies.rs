@@ -1,6 +1,6 @@
 //! Every moving body's state in the engine frame, body by body.
 //!
-//! This is the direct, unoptimised statement of SPEC §2: the wrench and the momenta are
+//! This is the direct, unoptimised statement of the shaking wrench: the wrench and the momenta are
 //! summed over explicit 3-D body states. [`super::Decomposition`] computes the same
 //! wrench through a faster local-frame route; the two are checked against each other,
 //! and the momenta here are what the momentum identity is tested with.

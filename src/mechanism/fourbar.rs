@@ -1,4 +1,4 @@
-//! Analytic kinematics of one crank-rocker in its local frame (SPEC §2).
+//! Analytic kinematics of one crank-rocker in its local frame.
 //!
 //! Crank pivot O2 = 0, rocker pivot O4 = d on the x axis. Points are complex numbers
 //! z = x + i y. The loop closure a·e^{iθ2} + b·e^{iθ3} − c·e^{iθ4} − d = 0 and its

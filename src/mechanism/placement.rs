@@ -1,4 +1,4 @@
-//! From a mechanism's local plane to the engine frame (SPEC §2 "Layout"):
+//! From a mechanism's local plane to the engine frame (the layout):
 //! P = A_m · (origin + R(rotation)·S·p, z), S = diag(1, −1) when mirrored.
 
 use crate::domain::{Link, Mechanism, Placement};

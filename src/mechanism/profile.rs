@@ -1,4 +1,4 @@
-//! Prescribed crank motion θ(t), ω(t), α(t) for the speed profiles (SPEC §2, paper eq. 31).
+//! Prescribed crank motion θ(t), ω(t), α(t) for the speed profiles, paper eq. 31.
 
 use crate::domain::SpeedProfile;
 

@@ -1,5 +1,5 @@
 //! The shaking wrench on the block and its affine decomposition in the counterweight
-//! masses (SPEC §2):
+//! masses:
 //!
 //!   F_sh = −Σ m_i a_i,   T_sh = −Σ [ (r_i − r_cog) × m_i a_i + I_i α_i n_i ],
 //!   F(t; μ) = F0(t) + Σ_j μ_j G_j(t).

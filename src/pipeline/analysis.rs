@@ -1,4 +1,4 @@
-//! The vibration analyses of one job (SPEC §4): the block's matrices once, then each
+//! The vibration analyses of one job: the block's matrices once, then each
 //! switched-on analysis, with the shaking wrench of the job's masses as excitation.
 
 use crate::domain::{Case, Job, Link, SpeedProfile};

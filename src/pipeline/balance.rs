@@ -1,4 +1,4 @@
-//! One optimisation of the counterweight masses over one evaluation profile (SPEC §3):
+//! One optimisation of the counterweight masses over one evaluation profile:
 //! the argmin solver, and the certified optimum it is measured against.
 
 use crate::balancing::{self, Bounds, Certified, Control, Objective, SolveError, SolverReport};

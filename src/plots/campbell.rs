@@ -1,7 +1,7 @@
 //! The Campbell diagram: excitation frequency k·n/60 (Hz) of every order k against the
 //! crank speed n (rpm), the natural frequencies as horizontal lines, the critical speeds
 //! (order·rpm/60 = f_n) circled and the speed bands free of any order within the margin
-//! of any natural frequency shaded (SPEC §4, critical speeds).
+//! of any natural frequency shaded.
 
 use super::PlotError;
 use super::chart::{self, FONT, SERIES_WIDTH};

@@ -1,5 +1,5 @@
 //! The balancing solver's convergence: best objective per iteration against the
-//! certified optimum over the box (SPEC §3).
+//! certified optimum over the box.
 
 use super::PlotError;
 use super::chart::{self, Panel, Series};

@@ -1,4 +1,4 @@
-//! The result document (SPEC §5): its types, declared once with `Serialize`,
+//! The result document: its types, declared once with `Serialize`,
 //! `Deserialize` and `ToSchema`, and the one place where outcomes become it. `dcr run`
 //! prints it, `GET /v1/jobs/{id}/result` returns it, the plots read it and the OpenAPI
 //! document describes it. This layer converts units (N·m → N·mm, m/s → mm/s, rad/s →

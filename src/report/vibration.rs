@@ -1,4 +1,4 @@
-//! Result sections of the vibration analyses (SPEC §5: `modal`, `frf`,
+//! Result sections of the vibration analyses (`modal`, `frf`,
 //! `critical_speeds`, `response`, `verification`), from the pipeline's SI outcome.
 //! Velocities in mm/s, frequencies in Hz, crank speeds in rpm, mobility in dB re
 //! 1 (m/s)/N, points in mm.

@@ -1,5 +1,5 @@
 //! Critical speeds: excitation order k at crank speed ω (rad/s) has the angular frequency
-//! k·ω; it is critical where k·ω = ω_r for a natural angular frequency ω_r (SPEC §4).
+//! k·ω; it is critical where k·ω = ω_r for a natural angular frequency ω_r.
 
 use super::{Modal, VibrationError};
 

@@ -1,5 +1,5 @@
 //! Frequency response: receptance H(ω) = (K − ω²M + iωC)⁻¹ and mobility Y(ω) = iω·H(ω)
-//! (SPEC §4, paper eqs. 21–29), solved directly so that any damping matrix is exact.
+//!, paper eqs. 21–29, solved directly so that any damping matrix is exact.
 
 use nalgebra::{Complex, Matrix6, SMatrix, Vector3};
 use std::f64::consts::PI;
@@ -10,7 +10,7 @@ use crate::domain::Output;
 
 type C64 = Complex<f64>;
 
-/// Linear frequency grid (SPEC default 0.5–100 Hz, 2000 points).
+/// Linear frequency grid (default 0.5–100 Hz, 2000 points).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrequencyGrid {
     pub f_min_hz: f64,
@@ -161,7 +161,7 @@ pub struct CogMobility {
     pub magnitude: Vec<[[f64; 6]; 6]>,
 }
 
-/// FRF result (SPEC §4).
+/// FRF result.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frf {
     /// The driving point (m, relative to the centre of gravity).

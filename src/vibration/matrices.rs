@@ -1,4 +1,4 @@
-//! M, K and C of the block on its mounts (SPEC §4, paper eqs. 1–7).
+//! M, K and C of the block on its mounts, paper eqs. 1–7.
 
 use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, SymmetricEigen, Vector3, Vector6};
 
@@ -130,7 +130,7 @@ pub(crate) fn generalised_eigen(
 
 impl System {
     /// Assembles M (eq. 2) and K = Σ T_iᵀ (A_i k_i A_iᵀ) T_i, C likewise (eqs. 3–7 with the
-    /// moment arms of SPEC §4), T_i = [I₃, −[r_i]×], then validates them.
+    /// moment arms, docs/decisions.md), T_i = [I₃, −[r_i]×], then validates them.
     pub fn assemble(block: &Block) -> Result<System, VibrationError> {
         if block.mounts.is_empty() {
             return Err(VibrationError::NoMounts);

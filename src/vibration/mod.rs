@@ -1,4 +1,4 @@
-//! Vibration of the engine block on its elastic mounts (SPEC §4, paper §2.1 and §2.3).
+//! Vibration of the engine block on its elastic mounts, paper §2.1 and §2.3.
 //!
 //! The block is a rigid body with six degrees of freedom at its centre of gravity,
 //! x = [δx, δy, δz, θx, θy, θz] (m, rad), obeying M ẍ + C ẋ + K x = F(t) (paper eq. 1),

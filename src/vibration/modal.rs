@@ -1,4 +1,4 @@
-//! Modal analysis: K φ = ω² M φ (SPEC §4; SDOF view of each mode, paper eqs. 19–20).
+//! Modal analysis: K φ = ω² M φ (SDOF view of each mode, paper eqs. 19–20).
 
 use nalgebra::{Matrix6, Vector6};
 use std::f64::consts::PI;

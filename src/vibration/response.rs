@@ -1,4 +1,4 @@
-//! Time response of the 12-state system z = [x, ẋ] (SPEC §4), discretised exactly for an
+//! Time response of the 12-state system z = [x, ẋ], discretised exactly for an
 //! excitation that is linear between samples (first-order hold).
 //!
 //! ż = A z + B F, A = [[0, I], [−M⁻¹K, −M⁻¹C]], B = [[0], [M⁻¹]]. With F linear on

@@ -1,5 +1,5 @@
 //! Statistics and spectra of sampled signals, in the signal's own unit: RMS and peak
-//! (SPEC §2's RMS: sqrt of the mean of squares over the samples), and the Hann-windowed
+//! (the RMS: sqrt of the mean of squares over the samples), and the Hann-windowed
 //! amplitude spectrum of a steady window with its dominant peaks (paper Fig. 10).
 
 use rustfft::FftPlanner;

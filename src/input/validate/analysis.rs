@@ -1,4 +1,4 @@
-//! `/analysis`: which vibration analyses run and with what settings (SPEC §4), and the
+//! `/analysis`: which vibration analyses run and with what settings, and the
 //! ramp profiles (`/speeds/vs`, the response profile).
 
 use super::super::error::{Checker, Rule};

@@ -72,7 +72,7 @@ pub(super) fn check_engine(ck: &mut Checker, e: &EngineDto) -> Block {
 }
 
 /// The block on its mounts must have a positive definite mass matrix and be held in all
-/// six degrees of freedom: checked by assembling M and K (SPEC §4).
+/// six degrees of freedom: checked by assembling M and K.
 pub(super) fn check_block(block: &Block) -> Result<(), ValidationError> {
     use crate::vibration::VibrationError as V;
     let Err(e) = crate::vibration::System::assemble(block) else {

@@ -1,4 +1,4 @@
-//! Wire → domain: every rule of SPEC §1–4 checked, all violations collected, units
+//! Wire → domain: every rule checked, all violations collected, units
 //! converted to SI. Rules on one field are the ranges the JSON Schema states as well;
 //! rules between fields carry a [`Rule`].
 
@@ -20,7 +20,7 @@ pub struct Validated {
     pub balance: BalanceSettings,
 }
 
-/// Checks every section of `doc` against SPEC's rules and the server's `limits`.
+/// Checks every section of `doc` against the document's rules and the server's `limits`.
 pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, ValidationError> {
     let mut ck = Checker::default();
     let block = engine::check_engine(&mut ck, &doc.engine);

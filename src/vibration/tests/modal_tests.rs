@@ -79,7 +79,7 @@ fn frequencies_are_invariant_under_a_rigid_rotation_of_the_whole_system() {
 #[test]
 fn preset_frequencies_are_those_of_the_closed_forms() {
     // Paper Table 5 lists 9.9, 19.3, 25.0, 72.7, 74.6, 76.1 Hz from an FE model; the
-    // rigid-body model of SPEC §4 gives rx, ry, rz, then the triple translation.
+    // rigid-body model (docs/decisions.md) gives rx, ry, rz, then the triple translation.
     let modal = modal(&System::assemble(&preset_block()).unwrap()).unwrap();
     let names: Vec<_> = modal.modes.iter().map(|m| m.dominant).collect();
     assert_eq!(&names[..3], &[Dof::Rx, Dof::Ry, Dof::Rz]);
