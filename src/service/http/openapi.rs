@@ -207,7 +207,7 @@ impl Modify for BearerAuth {
     info(
         title = "dcr",
         description = "Balancing and vibration analysis of double crank-rocker engines, as durable queued jobs.",
-        license(name = "MIT OR Apache-2.0", identifier = "MIT OR Apache-2.0"),
+        license(name = "MIT", identifier = "MIT"),
     ),
     servers((url = "http://127.0.0.1:8080", description = "`dcr serve` on its default address")),
     paths(
