@@ -124,7 +124,7 @@ impl Range {
 /// would print 1.7e308 with 308 digits).
 pub fn number(v: f64) -> String {
     let a = v.abs();
-    if a != 0.0 && (a >= 1e7 || a < 1e-4) {
+    if a != 0.0 && !(1e-4..1e7).contains(&a) {
         format!("{v:e}")
     } else {
         format!("{v}")
