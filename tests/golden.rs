@@ -15,6 +15,17 @@ use std::process::{Command, Stdio};
 /// Fields whose value depends on the wall clock.
 const TIMING: &[&str] = &["elapsed_ms"];
 
+/// Fields added beside the recorded ones since the golden set was recorded (`*` for any
+/// index or key), left out of the new result before comparing: the placement columns'
+/// note of where the objective's lower bound comes from, and what the optimum traded.
+const ADDED: &[&str] = &[
+    "/trade",
+    "/balance/objective/bound",
+    "/balance/objective/bound_note",
+    "/comparison/balance/*/objective/bound",
+    "/comparison/balance/*/objective/bound_note",
+];
+
 /// Renames since the golden set was recorded: (old path in the golden document, `*`
 /// for any index or key; new path; how the old value maps to the new one).
 const RENAMED: &[(&str, &str, Map)] = &[
@@ -113,6 +124,14 @@ fn dcr_run(path: &Path) -> Value {
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_slice(&out.stdout).expect("dcr run prints JSON")
+}
+
+fn strip_added(actual: &mut Value) {
+    for pattern in ADDED {
+        for (path, _) in expand(actual, pattern, pattern) {
+            take(actual, &path);
+        }
+    }
 }
 
 fn strip_timing(v: &mut Value) {
@@ -290,6 +309,7 @@ fn every_golden_job_reproduces_its_result() {
         let mut actual = dcr_run(job);
         strip_timing(&mut golden);
         strip_timing(&mut actual);
+        strip_added(&mut actual);
         apply_renames(&mut golden);
         if let Some(d) = first_difference(&golden, &actual, "", exact) {
             failures.push(format!("{name}: {d}"));

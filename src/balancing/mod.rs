@@ -4,6 +4,8 @@
 pub mod ablation;
 pub mod certify;
 pub mod objective;
+pub mod placement;
+pub mod relaxation;
 pub mod solvers;
 
 pub use certify::{Bounds, Certified, certified_optimum};

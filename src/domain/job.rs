@@ -2,7 +2,7 @@
 //! of each section of the document (balancing, the analyses). Built only by
 //! [`crate::input`]; read by the pipeline and the kinds.
 
-use super::model::{Block, Counterweight, Mechanism, SpeedProfile};
+use super::model::{Block, Counterweight, CounterweightPlacement, Mechanism, SpeedProfile};
 use super::{Metric, Normalize, Output, Profile, Solver};
 use nalgebra::Vector3;
 
@@ -67,6 +67,30 @@ impl Job {
     pub fn given_masses(&self) -> Vec<f64> {
         self.counterweights.iter().map(|c| c.mass).collect()
     }
+
+    /// Whether any counterweight's radius or angle is a design variable.
+    pub fn has_free_placement(&self) -> bool {
+        self.counterweights.iter().any(|c| c.placement.is_free())
+    }
+
+    /// This job with every counterweight fixed at a design: mass `masses[j]` (kg) at
+    /// radius `radii[j]` (m) and angle `angles[j]` (rad); no placement variables left.
+    pub fn placed(&self, masses: &[f64], radii: &[f64], angles: &[f64]) -> Job {
+        let mut job = self.clone();
+        for (((c, m), r), phi) in job.counterweights.iter_mut().zip(masses).zip(radii).zip(angles) {
+            if c.placement.is_free() {
+                c.position = Counterweight::position_at(*r, *phi);
+                c.placement = CounterweightPlacement {
+                    radius: *r,
+                    angle: *phi,
+                    radius_bounds: None,
+                    angle_bounds: None,
+                };
+            }
+            c.mass = *m;
+        }
+        job
+    }
 }
 
 /// The balancing optimisation.
@@ -79,6 +103,30 @@ pub struct BalanceSettings {
     pub compare: bool,
     pub budget: SolverBudget,
 }
+
+/// The force–moment front of a `tradeoff` job.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TradeoffSettings {
+    /// The profile F̄ and T̄ are evaluated over.
+    pub mode: Profile,
+    pub metric: Metric,
+    /// Points of the front, 2 ≤ points ≤ 201, the ends included.
+    pub points: usize,
+}
+
+impl Default for TradeoffSettings {
+    fn default() -> Self {
+        TradeoffSettings {
+            mode: Profile::Vs,
+            metric: Metric::Rms,
+            points: DEFAULT_TRADEOFF_POINTS,
+        }
+    }
+}
+
+pub const DEFAULT_TRADEOFF_POINTS: usize = 21;
+pub const MIN_TRADEOFF_POINTS: usize = 2;
+pub const MAX_TRADEOFF_POINTS: usize = 201;
 
 /// f(μ) = σ1·F̄/F_ref + σ2·T̄/T_ref (paper eq. 30).
 #[derive(Debug, Clone, Copy, PartialEq)]

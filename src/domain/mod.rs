@@ -57,16 +57,19 @@ pub enum JobKind {
     Balance,
     /// Analyse with the given `counterweights[].mass_kg`.
     Analyze,
+    /// Trace the force–moment front of the counterweight designs.
+    Tradeoff,
 }
 
 impl JobKind {
-    pub const ALL: [JobKind; 2] = [JobKind::Balance, JobKind::Analyze];
+    pub const ALL: [JobKind; 3] = [JobKind::Balance, JobKind::Analyze, JobKind::Tradeoff];
 
     /// The wire name (`balance`, …), as stored and filtered on.
     pub fn as_str(self) -> &'static str {
         match self {
             JobKind::Balance => "balance",
             JobKind::Analyze => "analyze",
+            JobKind::Tradeoff => "tradeoff",
         }
     }
 

@@ -135,6 +135,37 @@ pub struct Counterweight {
     pub max: f64,
     /// Fixed mass for `analyze` jobs (kg).
     pub mass: f64,
+    /// The placement: radius r (m) and angle φ (rad) of `position` = r·(cos φ, sin φ),
+    /// each fixed or a design variable within its bounds.
+    pub placement: CounterweightPlacement,
+}
+
+/// A counterweight's radius and angle, and their bounds when they are design variables.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CounterweightPlacement {
+    /// r (m), the initial value when it is a variable.
+    pub radius: f64,
+    /// φ (rad), the initial value when it is a variable.
+    pub angle: f64,
+    /// [r_min, r_max] (m), 0 ≤ r_min ≤ r ≤ r_max.
+    pub radius_bounds: Option<[f64; 2]>,
+    /// [φ_min, φ_max] (rad), φ_min ≤ φ ≤ φ_max ≤ φ_min + 2π.
+    pub angle_bounds: Option<[f64; 2]>,
+}
+
+impl CounterweightPlacement {
+    /// Whether the radius or the angle is a design variable.
+    pub fn is_free(&self) -> bool {
+        self.radius_bounds.is_some() || self.angle_bounds.is_some()
+    }
+}
+
+impl Counterweight {
+    /// Body-frame position at radius `r` (m) and angle `phi` (rad).
+    pub fn position_at(r: f64, phi: f64) -> [f64; 2] {
+        let (s, c) = phi.sin_cos();
+        [r * c, r * s]
+    }
 }
 
 /// Crank speed over time, paper eq. 31.

@@ -25,6 +25,9 @@ pub fn canonical(doc: &JobDocument, validated: &Validated) -> JobDocument {
     {
         wire.mass_kg = Some(domain.mass);
     }
+    if validated.kind == crate::domain::JobKind::Tradeoff {
+        out.tradeoff.get_or_insert_with(TradeoffDto::default);
+    }
     out.analysis = match doc.analysis.settings() {
         None => Toggle::Switch(false),
         Some(a) => Toggle::With(AnalysisDto {

@@ -49,6 +49,11 @@ pub enum Rule {
     CounterweightsRequired,
     /// A value stays finite once converted to SI units.
     SiOverflow,
+    /// A placement variable's bounds come in pairs: radius_min_mm with radius_max_mm,
+    /// angle_min_deg with angle_max_deg.
+    PlacementBoundsPaired,
+    /// A counterweight's angle range spans at most 360°: angle_max_deg − angle_min_deg ≤ 360.
+    AngleSpan,
 }
 
 impl fmt::Display for Violation {

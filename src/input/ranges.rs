@@ -142,6 +142,8 @@ pub const SPACING_MM: Range = Range::closed(0.0, KM_IN_MM);
 pub const COORDINATE_MM: Range = Range::closed(-KM_IN_MM, KM_IN_MM);
 /// Angles (°): any finite value.
 pub const ANGLE_DEG: Range = Range::closed(f64::NEG_INFINITY, UNBOUNDED);
+/// Bounds of a counterweight's angle as a design variable (deg): a few turns either way.
+pub const PLACEMENT_ANGLE_DEG: Range = Range::closed(-3600.0, 3600.0);
 /// Masses of bodies (kg).
 pub const MASS_KG: Range = Range::above(0.0, 1e6);
 /// Counterweight masses and their bounds (kg).
@@ -198,6 +200,7 @@ schemas! {
     coordinates3_mm = COORDINATE_MM.array(3);
     coordinate_mm = COORDINATE_MM.number();
     angles3_deg = ANGLE_DEG.array(3);
+    placement_angle_deg = PLACEMENT_ANGLE_DEG.number();
     mass_kg = MASS_KG.number();
     counterweight_kg = COUNTERWEIGHT_KG.number();
     inertia_kg_mm2 = INERTIA_KG_MM2.number();
@@ -254,6 +257,12 @@ pub mod integers {
     }
     pub fn mechanism() -> RefOr<Schema> {
         int(1, 2)
+    }
+    pub fn tradeoff_points() -> RefOr<Schema> {
+        int(
+            crate::domain::MIN_TRADEOFF_POINTS,
+            crate::domain::MAX_TRADEOFF_POINTS,
+        )
     }
     pub const COUNTERWEIGHTS: usize = MAX_COUNTERWEIGHTS;
 }

@@ -41,6 +41,39 @@ pub struct JobDocument {
     #[serde(default = "default_max_points")]
     #[schema(schema_with = crate::input::ranges::integers::max_points)]
     pub max_points: usize,
+    /// `kind: "tradeoff"`: the force–moment front (ignored by the other kinds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tradeoff: Option<TradeoffDto>,
+}
+
+/// `tradeoff`: which front to trace.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TradeoffDto {
+    /// The profile F̄ and T̄ are evaluated over.
+    #[serde(default)]
+    pub mode: Profile,
+    /// How the samples of |F| and |T| aggregate into F̄ (N) and T̄ (N·mm).
+    #[serde(default)]
+    pub metric: Metric,
+    /// Points of the front, its two ends included.
+    #[serde(default = "default_tradeoff_points")]
+    #[schema(schema_with = crate::input::ranges::integers::tradeoff_points)]
+    pub points: usize,
+}
+
+fn default_tradeoff_points() -> usize {
+    crate::domain::DEFAULT_TRADEOFF_POINTS
+}
+
+impl Default for TradeoffDto {
+    fn default() -> Self {
+        TradeoffDto {
+            mode: Profile::default(),
+            metric: Metric::default(),
+            points: default_tradeoff_points(),
+        }
+    }
 }
 
 pub fn default_sample_rate() -> f64 {
@@ -286,6 +319,24 @@ pub struct CounterweightDto {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(schema_with = crate::input::ranges::counterweight_kg)]
     pub mass_kg: Option<f64>,
+    /// With `radius_max_mm`: the radius is a design variable of `balance` and `tradeoff`
+    /// jobs within [radius_min_mm, radius_max_mm], starting from `radius_mm` (mm, ≥ 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(schema_with = crate::input::ranges::spacing_mm)]
+    pub radius_min_mm: Option<f64>,
+    /// Upper bound of the radius as a design variable (mm); given with `radius_min_mm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(schema_with = crate::input::ranges::spacing_mm)]
+    pub radius_max_mm: Option<f64>,
+    /// With `angle_max_deg`: the angle is a design variable within [angle_min_deg,
+    /// angle_max_deg] (deg, a span of at most 360°), starting from `angle_deg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(schema_with = crate::input::ranges::placement_angle_deg)]
+    pub angle_min_deg: Option<f64>,
+    /// Upper bound of the angle as a design variable (deg); given with `angle_min_deg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(schema_with = crate::input::ranges::placement_angle_deg)]
+    pub angle_max_deg: Option<f64>,
 }
 
 fn default_min_kg() -> f64 {

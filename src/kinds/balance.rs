@@ -6,6 +6,7 @@ use crate::domain::{JobKind, PerProfile, Profile};
 use crate::input::{Rule, ValidationError};
 use crate::mechanism::Evaluations;
 use crate::pipeline::{self, Control, RunError};
+use crate::report::trade::Trade;
 use crate::report::{BalanceSection, Comparison, ResultDocument, VibrationSections};
 
 pub struct Balance;
@@ -46,7 +47,7 @@ impl JobHandler for Balance {
                 Profile::Vs => (&main, &other),
                 Profile::Cs => (&other, &main),
             };
-            cs_masses = Some(cs.masses().to_vec());
+            cs_masses = Some(cs.coefficients.clone());
             let both = PerProfile {
                 vs: section(vs),
                 cs: section(cs),
@@ -58,13 +59,16 @@ impl JobHandler for Balance {
         if control.is_cancelled() {
             return Err(Failure::Cancelled);
         }
-        let masses = main.masses();
-        let vibration =
-            pipeline::analyse(job, masses, cs_masses.as_deref()).map_err(RunError::from)?;
+        let coefficients = &main.coefficients;
+        let vibration = pipeline::analyse(job, coefficients, cs_masses.as_deref())
+            .map_err(RunError::from)?;
+        let engine =
+            ResultDocument::engine_at(JobKind::Balance, job, &evals, main.masses(), coefficients);
         Ok(ResultDocument {
             balance: Some(section(&main)),
             comparison,
-            ..ResultDocument::engine(JobKind::Balance, job, &evals, masses)
+            trade: engine.rms.as_ref().map(Trade::per_profile),
+            ..engine
         }
         .with_vibration(VibrationSections::new(&vibration, job, &accepted.document)))
     }

@@ -1,6 +1,7 @@
 //! Kinematics of the two crank-rockers and the shaking wrench they put on the block.
 
 pub mod bodies;
+pub mod coordinates;
 pub mod evaluation;
 pub mod fourbar;
 pub mod placement;
@@ -8,6 +9,7 @@ pub mod profile;
 pub mod rms;
 pub mod wrench;
 
+pub use coordinates::{ColumnLayout, Slot};
 pub use evaluation::{Evaluations, ProfileEvaluation};
 pub use fourbar::FourBarState;
 pub use placement::Frame;

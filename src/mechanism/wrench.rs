@@ -7,6 +7,7 @@
 //! F0 is the wrench of the six links, G_j the wrench of counterweight j per kilogram.
 //! Forces in N, moments in N·m (reported in N·mm at the boundary), engine frame.
 
+use super::coordinates::{ColumnLayout, Slot};
 use super::fourbar::FourBarState;
 use super::placement::Frame;
 use super::rms::{RmsValues, rms_from_sums};
@@ -22,6 +23,7 @@ pub struct Decomposition {
     sample_rate: f64,
     bases: usize,
     data: Vec<f64>,
+    layout: ColumnLayout,
 }
 
 /// In-plane force and its moment about the local origin, in a mechanism's local frame.
@@ -173,6 +175,37 @@ impl BlockKinematics {
     }
 }
 
+impl BlockKinematics {
+    /// Adds the part of a unit point mass's wrench that is linear in its body position,
+    /// along the body direction `body.point` (the m·ρ columns of
+    /// [`super::coordinates`]): force −u·d, moment O × (−u·d) + (e·d) × (−a_O).
+    #[inline(always)]
+    fn add_arm(&self, body: &PlacedBody, n: usize, out: [&mut [f64]; 6]) {
+        let n = n.min(BLOCK);
+        let k = FourBarState::index(body.link);
+        let (e, u) = (&self.e[k], &self.u[k]);
+        let (origin, accel_origin) = (&self.origin[k], &self.accel_origin[k]);
+        let (d, map) = (body.point, &body.map);
+        let [o0, o1, o2, o3, o4, o5] = out.map(|o| &mut o[..n]);
+        for i in 0..n {
+            let fx = -(u[0][i] * d.re - u[1][i] * d.im);
+            let fy = -(u[0][i] * d.im + u[1][i] * d.re);
+            let edx = e[0][i] * d.re - e[1][i] * d.im;
+            let edy = e[0][i] * d.im + e[1][i] * d.re;
+            let mz = origin[0][i] * fy - origin[1][i] * fx - edx * accel_origin[1][i]
+                + edy * accel_origin[0][i];
+            for (c, o) in [
+                &mut o0[i], &mut o1[i], &mut o2[i], &mut o3[i], &mut o4[i], &mut o5[i],
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                *o += map[c][0] * fx + map[c][1] * fy + map[c][2] * mz;
+            }
+        }
+    }
+}
+
 /// The crank's motion over a block of samples.
 struct BlockCrank {
     cos: Lanes,
@@ -257,6 +290,8 @@ struct MechanismBodies<'a> {
     linkage: &'a Linkage,
     links: &'a [Vec<PlacedBody>; 2],
     attached: &'a [Vec<(usize, PlacedBody)>; 2],
+    /// The m·ρ columns of free placements: (series index, body along a unit direction).
+    arms: &'a [Vec<(usize, PlacedBody)>; 2],
     phases: [Complex<f64>; 2],
 }
 
@@ -285,6 +320,9 @@ fn fill(
             for (basis, body) in &bodies.attached[m] {
                 kin.add_body(body, n, block_series(data, samples, *basis, first, n));
             }
+            for (basis, body) in &bodies.arms[m] {
+                kin.add_arm(body, n, block_series(data, samples, *basis, first, n));
+            }
         }
     }
 }
@@ -299,7 +337,8 @@ impl Decomposition {
         sample_rate: f64,
     ) -> Decomposition {
         let samples = profile.sample_count(sample_rate);
-        let bases = counterweights.len() + 1;
+        let layout = ColumnLayout::new(counterweights);
+        let bases = layout.columns + 1;
         let mut data = vec![0.0; bases * 6 * samples];
         let frames = mechanism.placements.map(|p| Frame::new(mechanism, &p));
         let maps = frames.map(|f| EngineMap::new(&f, cog));
@@ -321,19 +360,35 @@ impl Decomposition {
                 })
                 .collect()
         });
-        let attached: [Vec<(usize, PlacedBody)>; 2] = std::array::from_fn(|m| {
-            counterweights
-                .iter()
-                .enumerate()
-                .filter(|(_, cw)| cw.mechanism == m)
-                .map(|(j, cw)| {
-                    (
-                        j + 1,
-                        PlacedBody::new(&maps[m], &frames[m], cw.link, cw.position, 1.0, 0.0),
-                    )
-                })
-                .collect()
-        });
+        // Per mechanism: (series index, body) of each column of its counterweights: a
+        // unit mass at the fixed position, at the link's origin (the m column of a free
+        // placement), a unit inertia (m·|ρ|²), and the unit directions of m·ρ.
+        let mut attached: [Vec<(usize, PlacedBody)>; 2] = [Vec::new(), Vec::new()];
+        let mut arms: [Vec<(usize, PlacedBody)>; 2] = [Vec::new(), Vec::new()];
+        for (cw, slot) in counterweights.iter().zip(&layout.slots) {
+            let m = cw.mechanism;
+            let body = |point, mass, inertia| {
+                PlacedBody::new(&maps[m], &frames[m], cw.link, point, mass, inertia)
+            };
+            match *slot {
+                Slot::Fixed { column } => {
+                    attached[m].push((column + 1, body(cw.position, 1.0, 0.0)));
+                }
+                Slot::Free {
+                    mass,
+                    arm_x,
+                    arm_y,
+                    square,
+                } => {
+                    if let Some(c) = mass {
+                        attached[m].push((c + 1, body([0.0, 0.0], 1.0, 0.0)));
+                    }
+                    attached[m].push((square + 1, body([0.0, 0.0], 0.0, 1.0)));
+                    arms[m].push((arm_x + 1, body([1.0, 0.0], 1.0, 0.0)));
+                    arms[m].push((arm_y + 1, body([0.0, 1.0], 1.0, 0.0)));
+                }
+            }
+        }
         // e^{i(θ + phase)} = e^{iθ}·e^{i·phase}: one sin/cos per sample for both mechanisms,
         // and a 180° phase is an exact sign flip.
         let phases = frames.map(|f| {
@@ -344,6 +399,7 @@ impl Decomposition {
             linkage,
             links: &links,
             attached: &attached,
+            arms: &arms,
             phases,
         };
         fill(&mut data, samples, profile, sample_rate, &bodies);
@@ -352,6 +408,7 @@ impl Decomposition {
             sample_rate,
             bases,
             data,
+            layout,
         }
     }
 
@@ -363,9 +420,15 @@ impl Decomposition {
         self.sample_rate
     }
 
-    /// Number of counterweights J.
+    /// Number of columns J beside F0: one per counterweight when every placement is
+    /// fixed (then the coefficients are the masses), more with free placements.
     pub fn counterweights(&self) -> usize {
         self.bases - 1
+    }
+
+    /// Which columns belong to which counterweight.
+    pub fn layout(&self) -> &ColumnLayout {
+        &self.layout
     }
 
     /// One component of one basis: basis 0 = F0, basis j + 1 = G_j.

@@ -4,6 +4,7 @@
 
 pub mod analysis;
 pub mod balance;
+pub mod tradeoff;
 
 pub use crate::balancing::{Control, Progress};
 pub use analysis::{CaseResponse, ResponseOutcome, VibrationOutcome, analyse, crank_bearing};

@@ -13,6 +13,7 @@
 //! | `velocity` | COG velocities per response case (Figs. 8, 11) | time (s), mm/s |
 //! | `spectrum` | their amplitude spectra (Fig. 10) | Hz, mm/s |
 //! | `campbell` | orders vs speed against f_n, safe bands | rpm, Hz |
+//! | `tradeoff` | the force–moment front, unbalanced, 0.5/0.5 optimum, knee | ratios to unbalanced |
 
 pub mod campbell;
 pub mod chart;
@@ -20,6 +21,7 @@ pub mod convergence;
 pub mod frf;
 pub mod modes;
 pub mod traces;
+pub mod tradeoff;
 
 use crate::domain::Case;
 pub use crate::domain::Profile;
@@ -50,10 +52,11 @@ pub enum PlotName {
     Velocity,
     Spectrum,
     Campbell,
+    Tradeoff,
 }
 
 impl PlotName {
-    pub const ALL: [PlotName; 9] = [
+    pub const ALL: [PlotName; 10] = [
         PlotName::Forces,
         PlotName::Moments,
         PlotName::Convergence,
@@ -63,6 +66,7 @@ impl PlotName {
         PlotName::Velocity,
         PlotName::Spectrum,
         PlotName::Campbell,
+        PlotName::Tradeoff,
     ];
 
     pub fn as_str(self) -> &'static str {
@@ -76,6 +80,7 @@ impl PlotName {
             PlotName::Velocity => "velocity",
             PlotName::Spectrum => "spectrum",
             PlotName::Campbell => "campbell",
+            PlotName::Tradeoff => "tradeoff",
         }
     }
 
@@ -94,6 +99,7 @@ impl PlotName {
             PlotName::Velocity => "Velocity response, unbalanced vs balanced",
             PlotName::Spectrum => "Velocity amplitude spectra",
             PlotName::Campbell => "Campbell diagram",
+            PlotName::Tradeoff => "Force–moment front",
         }
     }
 
@@ -106,6 +112,7 @@ impl PlotName {
             PlotName::Frf => (900, 700),
             PlotName::Modes => (1050, 720),
             PlotName::Convergence | PlotName::Participation | PlotName::Campbell => (900, 560),
+            PlotName::Tradeoff => (900, 700),
         }
     }
 
@@ -122,6 +129,7 @@ impl PlotName {
             PlotName::Velocity => traces::check_velocity(data),
             PlotName::Spectrum => traces::check_spectrum(data),
             PlotName::Campbell => campbell::check(data),
+            PlotName::Tradeoff => tradeoff::check(data),
         }
     }
 }
@@ -188,6 +196,7 @@ pub fn render(
         PlotName::Velocity => traces::velocity(data, size),
         PlotName::Spectrum => traces::spectrum(data, size),
         PlotName::Campbell => campbell::campbell(data, size),
+        PlotName::Tradeoff => tradeoff::front(data, size),
     }
 }
 

@@ -8,7 +8,7 @@ use crate::domain::{
 };
 use crate::mechanism::{Evaluations, ProfileEvaluation};
 use crate::pipeline::Optimisation;
-use crate::units::NMM_PER_NM;
+use crate::units::{MM, NMM_PER_NM};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -21,6 +21,52 @@ pub struct CounterweightBounds {
     pub max_kg: f64,
     pub optimized_kg: f64,
     pub certified_kg: f64,
+    /// With a free radius: its lower bound (mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub radius_min_mm: Option<f64>,
+    /// With a free radius: the document's radius, where the solver started (mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub initial_radius_mm: Option<f64>,
+    /// With a free radius: its upper bound (mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub radius_max_mm: Option<f64>,
+    /// With a free radius: the optimised radius (mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub optimized_radius_mm: Option<f64>,
+    /// With a free angle: its lower bound (deg, in the link's body frame).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub angle_min_deg: Option<f64>,
+    /// With a free angle: the document's angle (deg).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub initial_angle_deg: Option<f64>,
+    /// With a free angle: its upper bound (deg).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub angle_max_deg: Option<f64>,
+    /// With a free angle: the optimised angle (deg).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub optimized_angle_deg: Option<f64>,
+}
+
+/// What `lower_bound` is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundKind {
+    /// Masses only: the problem is convex, `certified_optimum` is its optimum to 1e-9 and
+    /// `lower_bound` the duality bound under it.
+    Certified,
+    /// With placement variables the problem is not convex: `lower_bound` is the minimum
+    /// of its convex relaxation in the generalised coordinates (m, m·r·cos φ, m·r·sin φ,
+    /// m·r²), `certified_optimum` the best design found, and `gap` the solver's relative
+    /// distance to the bound (an upper limit on how far it is from the true optimum).
+    Relaxation,
 }
 
 /// The objective at the points that matter, in its own scale (1 = unbalanced with the
@@ -44,8 +90,13 @@ pub struct ObjectiveReport {
     pub certified_optimum: f64,
     pub lower_bound: f64,
     pub gap: f64,
-    /// Newton steps the certificate took.
+    /// Newton steps the certificate took (Frank–Wolfe steps of the relaxation with
+    /// placement variables).
     pub certificate_iterations: usize,
+    /// Where `lower_bound` comes from.
+    pub bound: BoundKind,
+    /// How the bound was computed, in words.
+    pub bound_note: String,
 }
 
 /// The best objective after an iteration.
@@ -120,15 +171,27 @@ impl BalanceSection {
             mode: o.mode,
             counterweights: counterweights
                 .iter()
+                .enumerate()
                 .zip(o.masses())
                 .zip(&o.certified.masses)
-                .map(|((c, m), cert)| CounterweightBounds {
-                    name: c.name.clone(),
-                    min_kg: c.min,
-                    initial_kg: c.initial,
-                    max_kg: c.max,
-                    optimized_kg: *m,
-                    certified_kg: *cert,
+                .map(|(((j, c), m), cert)| {
+                    let p = &c.placement;
+                    CounterweightBounds {
+                        name: c.name.clone(),
+                        min_kg: c.min,
+                        initial_kg: c.initial,
+                        max_kg: c.max,
+                        optimized_kg: *m,
+                        certified_kg: *cert,
+                        radius_min_mm: p.radius_bounds.map(|b| b[0] / MM),
+                        initial_radius_mm: p.radius_bounds.map(|_| p.radius / MM),
+                        radius_max_mm: p.radius_bounds.map(|b| b[1] / MM),
+                        optimized_radius_mm: p.radius_bounds.map(|_| o.design.radii[j] / MM),
+                        angle_min_deg: p.angle_bounds.map(|b| b[0].to_degrees()),
+                        initial_angle_deg: p.angle_bounds.map(|_| p.angle.to_degrees()),
+                        angle_max_deg: p.angle_bounds.map(|b| b[1].to_degrees()),
+                        optimized_angle_deg: p.angle_bounds.map(|_| o.design.angles[j].to_degrees()),
+                    }
                 })
                 .collect(),
             objective: ObjectiveReport {
@@ -145,6 +208,21 @@ impl BalanceSection {
                 lower_bound: o.certified.lower_bound,
                 gap: o.gap(),
                 certificate_iterations: o.certified.iterations,
+                bound: if o.relaxation.is_some() {
+                    BoundKind::Relaxation
+                } else {
+                    BoundKind::Certified
+                },
+                bound_note: match &o.relaxation {
+                    None => "masses only: convex, the duality bound of the certified optimum"
+                        .to_string(),
+                    Some(r) => format!(
+                        "placement variables: not convex; the bound is the convex relaxation \
+                         in the generalised coordinates after {} Frank-Wolfe steps, the \
+                         optimum the best of {} solver start(s)",
+                        r.iterations, r.starts
+                    ),
+                },
             },
             solver: SolverSection::of(&o.solver),
         }
@@ -180,8 +258,8 @@ impl Comparison {
     ) -> Comparison {
         let table = |e: &ProfileEvaluation| {
             paired_rows(
-                &e.rms(cs.masses()),
-                &e.rms(vs.masses()),
+                &e.rms(&cs.coefficients),
+                &e.rms(&vs.coefficients),
                 |cs_optimized, vs_optimized, diff_pct| ComparisonRow {
                     cs_optimized,
                     vs_optimized,

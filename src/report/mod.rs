@@ -9,6 +9,8 @@
 
 pub mod balance;
 pub mod decimate;
+pub mod trade;
+pub mod tradeoff;
 pub mod vibration;
 pub mod wrench;
 
@@ -120,6 +122,14 @@ pub struct ResultDocument {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(nullable = false)]
     pub verification: Option<VerificationSection>,
+    /// `balance`: per evaluation profile, which of RMS |F| and |T| the optimum raised.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub trade: Option<PerProfile<trade::Trade>>,
+    /// `tradeoff`: the force–moment front.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub tradeoff: Option<tradeoff::TradeoffSection>,
 }
 
 impl ResultDocument {
@@ -130,6 +140,19 @@ impl ResultDocument {
         job: &crate::domain::Job,
         evals: &Evaluations,
         masses: &[f64],
+    ) -> ResultDocument {
+        ResultDocument::engine_at(kind, job, evals, masses, masses)
+    }
+
+    /// [`ResultDocument::engine`] for a design whose column coefficients differ from its
+    /// masses (free placements): the masses are listed, the tables and traces are
+    /// evaluated at `coefficients`.
+    pub fn engine_at(
+        kind: JobKind,
+        job: &crate::domain::Job,
+        evals: &Evaluations,
+        masses: &[f64],
+        coefficients: &[f64],
     ) -> ResultDocument {
         ResultDocument {
             kind,
@@ -144,8 +167,8 @@ impl ResultDocument {
                     .collect(),
             ),
             profiles: Some(evals.map(ProfileInfo::of)),
-            rms: Some(evals.map(|e| rms_table(&e.unbalanced(), &e.rms(masses)))),
-            traces: Some(evals.map(|e| wrench::traces(e, masses, job.max_points))),
+            rms: Some(evals.map(|e| rms_table(&e.unbalanced(), &e.rms(coefficients)))),
+            traces: Some(evals.map(|e| wrench::traces(e, coefficients, job.max_points))),
             balance: None,
             comparison: None,
             modal: None,
@@ -153,6 +176,28 @@ impl ResultDocument {
             critical_speeds: None,
             response: None,
             verification: None,
+            trade: None,
+            tradeoff: None,
+        }
+    }
+
+    /// A document of `kind` with no section yet.
+    pub fn empty(kind: JobKind) -> ResultDocument {
+        ResultDocument {
+            kind,
+            counterweights: None,
+            profiles: None,
+            rms: None,
+            traces: None,
+            balance: None,
+            comparison: None,
+            modal: None,
+            frf: None,
+            critical_speeds: None,
+            response: None,
+            verification: None,
+            trade: None,
+            tradeoff: None,
         }
     }
 

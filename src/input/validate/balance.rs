@@ -82,3 +82,21 @@ pub(super) fn check_balance(ck: &mut Checker, b: &BalanceDto, limits: &Limits) -
         },
     }
 }
+
+pub(super) fn check_tradeoff(ck: &mut Checker, t: Option<&TradeoffDto>) -> TradeoffSettings {
+    let t = t.cloned().unwrap_or_default();
+    if !(MIN_TRADEOFF_POINTS..=MAX_TRADEOFF_POINTS).contains(&t.points) {
+        ck.fail(
+            "/tradeoff/points",
+            format!(
+                "must be in {MIN_TRADEOFF_POINTS}..={MAX_TRADEOFF_POINTS}, got {}",
+                t.points
+            ),
+        );
+    }
+    TradeoffSettings {
+        mode: t.mode,
+        metric: t.metric,
+        points: t.points,
+    }
+}

@@ -264,6 +264,7 @@ pub(super) fn check_counterweights(
             }
             let (s, c) = sin_cos_deg(w.angle_deg);
             let r = w.radius_mm * MM;
+            let placement = check_placement(ck, &at, w, link, m);
             Counterweight {
                 name: w.name.clone(),
                 mechanism: (w.mechanism.clamp(1, 2) - 1) as usize,
@@ -273,7 +274,116 @@ pub(super) fn check_counterweights(
                 initial: w.initial_kg,
                 max: w.max_kg,
                 mass,
+                placement,
             }
         })
         .collect()
+}
+
+/// `radius_min_mm`/`radius_max_mm` and `angle_min_deg`/`angle_max_deg`: each pair makes its
+/// coordinate a design variable, starting from `radius_mm` or `angle_deg`.
+fn check_placement(
+    ck: &mut Checker,
+    at: &str,
+    w: &CounterweightDto,
+    link: Link,
+    m: &MechanismDto,
+) -> CounterweightPlacement {
+    let mut pair = |min: Option<f64>,
+                    max: Option<f64>,
+                    names: [&str; 3],
+                    initial: f64,
+                    range: &Range|
+     -> Option<[f64; 2]> {
+        let (lo, hi) = match (min, max) {
+            (None, None) => return None,
+            (Some(lo), Some(hi)) => (lo, hi),
+            (given, _) => {
+                let (missing, present) = if given.is_some() {
+                    (names[1], names[0])
+                } else {
+                    (names[0], names[1])
+                };
+                ck.cross(
+                    Rule::PlacementBoundsPaired,
+                    format!("{at}/{missing}"),
+                    format!("{present} is given: {missing} must be given with it"),
+                );
+                return None;
+            }
+        };
+        let ok = ck.within(&format!("{at}/{}", names[0]), lo, range)
+            & ck.within(&format!("{at}/{}", names[1]), hi, range);
+        if !ok {
+            return None;
+        }
+        let initial_name = names[2];
+        if initial < lo {
+            ck.cross(
+                Rule::BoundsOrder,
+                format!("{at}/{initial_name}"),
+                format!("bounds must satisfy {} <= {initial_name}: {initial} < {lo}", names[0]),
+            );
+        }
+        if initial > hi {
+            ck.cross(
+                Rule::BoundsOrder,
+                format!("{at}/{initial_name}"),
+                format!("bounds must satisfy {initial_name} <= {}: {initial} > {hi}", names[1]),
+            );
+        }
+        if lo > hi {
+            ck.cross(
+                Rule::BoundsOrder,
+                format!("{at}/{}", names[1]),
+                format!("bounds must satisfy {} <= {}: {hi} < {lo}", names[0], names[1]),
+            );
+        }
+        Some([lo, hi])
+    };
+    let radius = pair(
+        w.radius_min_mm,
+        w.radius_max_mm,
+        ["radius_min_mm", "radius_max_mm", "radius_mm"],
+        w.radius_mm,
+        &SPACING_MM,
+    );
+    let angle = pair(
+        w.angle_min_deg,
+        w.angle_max_deg,
+        ["angle_min_deg", "angle_max_deg", "angle_deg"],
+        w.angle_deg,
+        &PLACEMENT_ANGLE_DEG,
+    );
+    if let Some([_, hi]) = radius
+        && link == Link::Rocker
+        && hi > m.rocker_mm
+    {
+        ck.cross(
+            Rule::CounterweightOnRocker,
+            format!("{at}/radius_max_mm"),
+            format!(
+                "a counterweight on the rocker must sit on its arm: radius_max_mm ({hi}) <= rocker_mm ({})",
+                m.rocker_mm
+            ),
+        );
+    }
+    if let Some([lo, hi]) = angle
+        && hi - lo > 360.0
+    {
+        ck.cross(
+            Rule::AngleSpan,
+            format!("{at}/angle_max_deg"),
+            format!(
+                "the angle range must span at most 360 degrees: angle_max_deg - angle_min_deg = {}",
+                hi - lo
+            ),
+        );
+    }
+    CounterweightPlacement {
+        radius: w.radius_mm * MM,
+        angle: w.angle_deg.to_radians(),
+        radius_bounds: radius.map(|b| b.map(|v| v * MM)),
+        angle_bounds: angle.map(|b| b.map(f64::to_radians)),
+    }
 }

@@ -10,7 +10,7 @@ mod mechanism;
 use super::error::{Checker, Rule, ValidationError};
 use super::wire::JobDocument;
 pub use crate::domain::Limits;
-use crate::domain::{BalanceSettings, Job, JobKind};
+use crate::domain::{BalanceSettings, Job, JobKind, TradeoffSettings};
 
 /// Every section of a document in SI. A kind takes the sections it runs on.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,6 +18,8 @@ pub struct Validated {
     pub kind: JobKind,
     pub job: Job,
     pub balance: BalanceSettings,
+    /// `tradeoff` (defaults when absent).
+    pub tradeoff: TradeoffSettings,
 }
 
 /// Checks every section of `doc` against the document's rules and the server's `limits`.
@@ -79,6 +81,7 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
         );
     }
     let balance = balance::check_balance(&mut ck, &doc.balance, limits);
+    let tradeoff = balance::check_tradeoff(&mut ck, doc.tradeoff.as_ref());
     if ck.is_clean()
         && analysis.needs_block()
         && let Err(e) = engine::check_block(&block)
@@ -98,5 +101,6 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
             max_points: doc.max_points,
         },
         balance,
+        tradeoff,
     })
 }

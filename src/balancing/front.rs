@@ -1,0 +1,400 @@
+//! The force–moment front over the counterweight masses, traced by the ε-constraint
+//! method: for ε evenly spaced between the two ends, minimise T̄ subject to F̄ ≤ ε over
+//! the box of masses, each point with a certificate.
+//!
+//! Both F̄ and T̄ are convex in the masses, so for each ε there is a multiplier λ ≥ 0
+//! with the constrained optimum minimising the Lagrangian φ(T̄) + λ·φ(F̄), where φ(v) = v²
+//! for `rms` (the squares are quadratics, and each Lagrangian is a bounded least-squares
+//! problem solved exactly) and φ(v) = v for `mean` and `peak` (each Lagrangian is the
+//! weighted objective of the certified optimum). F̄ at the Lagrangian's minimiser falls
+//! as λ grows, so λ is found by bisection; the two bracketing minimisers are combined
+//! (F̄ and T̄ are convex, so the combination with F̄ = ε has T̄ at most the combination of
+//! theirs). Weak duality certifies each point: for any λ ≥ 0,
+//!
+//!   φ(T̄*(ε)) ≥ min_box [φ(T̄) + λ·φ(F̄)] − λ·φ(ε),
+//!
+//! and the minimum on the right is bounded from below by the linearisation of the
+//! convex Lagrangian at its computed minimiser over the box. Weighted sums alone would
+//! not do: on a nearly straight front they jump from one end to the other.
+//!
+//! Everything here is in ratio space (F̄ and T̄ divided by their unbalanced values), so
+//! that λ is dimensionless and the tolerances are relative.
+
+use super::certify::{Bounds, certified_optimum};
+use super::objective::{Aggregate, Group, Objective};
+use super::solvers::Control;
+use crate::domain::{Metric, Normalize, ObjectiveSettings};
+use crate::mechanism::ProfileEvaluation;
+use nalgebra::{DMatrix, DVector};
+
+/// A point of the front, in ratio space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrontPoint {
+    /// The masses (kg).
+    pub masses: Vec<f64>,
+    /// F̄ / F̄(0) and T̄ / T̄(0).
+    pub force: f64,
+    pub moment: f64,
+    /// The constraint F̄ ≤ ε of this point (ratio).
+    pub epsilon: f64,
+    /// A lower bound on min{T̄ : F̄ ≤ ε} (ratio): the point is within
+    /// `moment − moment_lower_bound` of the constrained optimum.
+    pub moment_lower_bound: f64,
+    /// The multiplier of the constraint (in φ's terms) the bound came from.
+    pub multiplier: f64,
+}
+
+impl FrontPoint {
+    /// Relative certificate gap (T̄ − bound)/T̄.
+    pub fn gap(&self) -> f64 {
+        (self.moment - self.moment_lower_bound) / self.moment.max(f64::MIN_POSITIVE)
+    }
+}
+
+/// The front and what it is measured in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Front {
+    /// F̄ and T̄ without counterweights (N and N·m).
+    pub unbalanced: [f64; 2],
+    /// Ascending force, descending moment.
+    pub points: Vec<FrontPoint>,
+}
+
+/// Why a front was not traced.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FrontError {
+    #[error("the front was cancelled")]
+    Cancelled,
+    #[error("{0}")]
+    Degenerate(String),
+}
+
+/// Certificate tolerance the points are held to (relative).
+pub const CERTIFIED_GAP: f64 = 1e-9;
+
+/// Bisection steps on log λ, and the bracket: beyond it a ratio changes by less than
+/// rounding.
+const BISECTION_STEPS: usize = 100;
+const LAMBDA_RANGE: [f64; 2] = [1e-16, 1e18];
+
+/// F̄ and T̄ in ratio space: the force and moment groups of an unweighted objective,
+/// each divided by its unbalanced value.
+#[derive(Debug, Clone)]
+struct Ratios {
+    groups: [Group; 2],
+    metric: Metric,
+}
+
+impl Ratios {
+    fn new(eval: &ProfileEvaluation, metric: Metric) -> (Ratios, [f64; 2]) {
+        let settings = ObjectiveSettings {
+            metric,
+            normalize: Normalize::Unbalanced,
+            force_weight: 1.0,
+            moment_weight: 1.0,
+        };
+        let objective = Objective::new(eval, &settings);
+        let mut groups = objective.groups;
+        let unbalanced = objective.references;
+        for (g, reference) in groups.iter_mut().zip(unbalanced) {
+            g.weight = 1.0;
+            for v in &mut g.blocks {
+                *v /= reference;
+            }
+        }
+        (Ratios { groups, metric }, unbalanced)
+    }
+
+    fn values(&self, masses: &[f64]) -> [f64; 2] {
+        [self.groups[0].metric(masses), self.groups[1].metric(masses)]
+    }
+
+    /// The objective λ·F̄ + T̄ (for `mean` and `peak`).
+    fn weighted(&self, lambda: f64) -> Objective {
+        let mut groups = self.groups.clone();
+        groups[0].weight = lambda;
+        Objective {
+            metric: self.metric,
+            groups,
+            references: [1.0, 1.0],
+        }
+    }
+}
+
+/// A minimiser of one Lagrangian and the lower bound on its minimum over the box.
+struct Scalarised {
+    masses: Vec<f64>,
+    lower_bound: f64,
+}
+
+/// The `rms` Lagrangian T̄² + λ·F̄² = |M x − y|² with M, y the stacked force rows
+/// (scaled by √λ, placed first when heavier) and moment rows.
+fn least_squares(ratios: &Ratios, lambda: f64, bounds: &Bounds, start: &[f64]) -> Scalarised {
+    let j = bounds.dim();
+    let [f, t] = &ratios.groups;
+    let w = lambda.sqrt();
+    let blocks: Vec<(&Group, f64)> = if w >= 1.0 {
+        vec![(f, w), (t, 1.0)]
+    } else {
+        vec![(t, 1.0), (f, w)]
+    };
+    let rows: usize = blocks.iter().map(|(g, _)| g.dim).sum();
+    let mut m = DMatrix::zeros(rows, j);
+    let mut y = DVector::zeros(rows);
+    let mut row = 0;
+    for (g, s) in blocks {
+        let b = g.block(0);
+        for i in 0..g.dim {
+            y[row] = -s * b[i * g.bases];
+            for c in 0..j {
+                m[(row, c)] = s * b[i * g.bases + c + 1];
+            }
+            row += 1;
+        }
+    }
+    let x = bounded_least_squares(&m, &y, bounds, start);
+    let lower_bound = box_lower_bound(&m, &y, bounds, &x);
+    Scalarised {
+        masses: x,
+        lower_bound,
+    }
+}
+
+/// min |M x − y|² over the box (projected Newton: least squares on the free variables,
+/// the step projected back onto the box with an Armijo search), from `start`.
+pub fn bounded_least_squares(
+    m: &DMatrix<f64>,
+    y: &DVector<f64>,
+    bounds: &Bounds,
+    start: &[f64],
+) -> Vec<f64> {
+    let j = bounds.dim();
+    let mut x = start.to_vec();
+    bounds.project(&mut x);
+    let value = |x: &[f64]| (m * DVector::from_column_slice(x) - y).norm_squared();
+    for _ in 0..200 {
+        let xv = DVector::from_column_slice(&x);
+        let g = m.transpose() * (m * &xv - y);
+        let free: Vec<usize> = (0..j)
+            .filter(|&i| {
+                let (lo, hi) = (bounds.lower[i], bounds.upper[i]);
+                let span = (hi - lo).max(f64::MIN_POSITIVE);
+                let at_lo = x[i] - lo <= 1e-14 * span && g[i] > 0.0;
+                let at_hi = hi - x[i] <= 1e-14 * span && g[i] < 0.0;
+                hi > lo && !at_lo && !at_hi
+            })
+            .collect();
+        if free.is_empty() {
+            break;
+        }
+        // Least squares on the free columns, the others held.
+        let mf = DMatrix::from_fn(m.nrows(), free.len(), |r, c| m[(r, free[c])]);
+        let mut rhs = y.clone();
+        for i in (0..j).filter(|i| !free.contains(i)) {
+            rhs -= m.column(i) * x[i];
+        }
+        let svd = mf.svd(true, true);
+        let Ok(z) = svd.solve(&rhs, 1e-14 * svd.singular_values.amax()) else {
+            break;
+        };
+        let before = value(&x);
+        let mut t = 1.0;
+        let mut accepted = None;
+        for _ in 0..60 {
+            let mut trial = x.clone();
+            for (a, &i) in free.iter().enumerate() {
+                trial[i] = x[i] + t * (z[a] - x[i]);
+            }
+            bounds.project(&mut trial);
+            if value(&trial) <= before {
+                accepted = Some(trial);
+                break;
+            }
+            t *= 0.5;
+        }
+        let Some(next) = accepted else { break };
+        let moved = next
+            .iter()
+            .zip(&x)
+            .zip(bounds.lower.iter().zip(&bounds.upper))
+            .map(|((a, b), (lo, hi))| (a - b).abs() / (hi - lo).max(f64::MIN_POSITIVE))
+            .fold(0.0, f64::max);
+        x = next;
+        if moved <= 1e-15 {
+            break;
+        }
+    }
+    x
+}
+
+/// min over the box of |M x − y|² is at least its linearisation at x̄:
+/// q(x̄) + Σ_i min(g_i (lo_i − x̄_i), g_i (hi_i − x̄_i)), g = 2Mᵀ(M x̄ − y) (convexity).
+fn box_lower_bound(m: &DMatrix<f64>, y: &DVector<f64>, bounds: &Bounds, x: &[f64]) -> f64 {
+    let r = m * DVector::from_column_slice(x) - y;
+    let g = m.transpose() * &r * 2.0;
+    r.norm_squared()
+        + (0..bounds.dim())
+            .map(|i| {
+                let (lo, hi) = (bounds.lower[i], bounds.upper[i]);
+                (g[i] * (lo - x[i])).min(g[i] * (hi - x[i]))
+            })
+            .sum::<f64>()
+}
+
+/// The `mean` and `peak` Lagrangian T̄ + λ·F̄ by the certified optimum.
+fn certified_lagrangian(ratios: &Ratios, lambda: f64, bounds: &Bounds, start: &[f64]) -> Scalarised {
+    let c = certified_optimum(&ratios.weighted(lambda), bounds, start);
+    Scalarised {
+        masses: c.masses,
+        lower_bound: c.lower_bound,
+    }
+}
+
+/// The front's tracer over one profile.
+struct Tracer<'a> {
+    ratios: Ratios,
+    bounds: &'a Bounds,
+    start: Vec<f64>,
+}
+
+impl Tracer<'_> {
+    fn squared(&self) -> bool {
+        self.ratios.metric == Metric::Rms
+    }
+
+    fn phi(&self, v: f64) -> f64 {
+        if self.squared() { v * v } else { v }
+    }
+
+    fn phi_inverse(&self, v: f64) -> f64 {
+        if self.squared() { v.max(0.0).sqrt() } else { v }
+    }
+
+    fn scalarise(&self, lambda: f64) -> Scalarised {
+        if self.squared() {
+            least_squares(&self.ratios, lambda, self.bounds, &self.start)
+        } else {
+            certified_lagrangian(&self.ratios, lambda, self.bounds, &self.start)
+        }
+    }
+
+    /// The bound φ⁻¹(L(λ) − λ·φ(ε)) on min{T̄ : F̄ ≤ ε}.
+    fn bound(&self, s: &Scalarised, lambda: f64, epsilon: f64) -> f64 {
+        self.phi_inverse(s.lower_bound - lambda * self.phi(epsilon))
+    }
+
+    fn point(&self, masses: Vec<f64>, epsilon: f64, bound: f64, lambda: f64) -> FrontPoint {
+        let [force, moment] = self.ratios.values(&masses);
+        FrontPoint {
+            masses,
+            force,
+            moment,
+            epsilon,
+            moment_lower_bound: bound.min(moment),
+            multiplier: lambda,
+        }
+    }
+
+    /// min T̄ subject to F̄ ≤ ε, between the multipliers of the two ends.
+    fn constrained(&self, epsilon: f64, control: &Control) -> Result<FrontPoint, FrontError> {
+        let log = LAMBDA_RANGE.map(f64::ln);
+        let (mut lo, mut hi) = (log[0], log[1]);
+        let mut low = self.scalarise(lo.exp());
+        let mut high = self.scalarise(hi.exp());
+        for _ in 0..BISECTION_STEPS {
+            if control.is_cancelled() {
+                return Err(FrontError::Cancelled);
+            }
+            if hi - lo <= 1e-15 * hi.abs().max(1.0) {
+                break;
+            }
+            let mid = 0.5 * (lo + hi);
+            let s = self.scalarise(mid.exp());
+            if self.ratios.values(&s.masses)[0] > epsilon {
+                (lo, low) = (mid, s);
+            } else {
+                (hi, high) = (mid, s);
+            }
+        }
+        // The largest share t of the low-λ minimiser keeping F̄ ≤ ε.
+        let mix = |t: f64| -> Vec<f64> {
+            low.masses
+                .iter()
+                .zip(&high.masses)
+                .map(|(a, b)| t * a + (1.0 - t) * b)
+                .collect()
+        };
+        let (mut a, mut b) = (0.0, 1.0);
+        if self.ratios.values(&mix(1.0))[0] <= epsilon {
+            a = 1.0;
+        } else {
+            for _ in 0..60 {
+                let t = 0.5 * (a + b);
+                if self.ratios.values(&mix(t))[0] <= epsilon {
+                    a = t;
+                } else {
+                    b = t;
+                }
+            }
+        }
+        let bound = self
+            .bound(&low, lo.exp(), epsilon)
+            .max(self.bound(&high, hi.exp(), epsilon));
+        Ok(self.point(mix(a), epsilon, bound, hi.exp()))
+    }
+}
+
+/// The front of `points` ≥ 2 points over `bounds` (masses only), for `metric` on `eval`.
+/// The first point is the least-F̄ design (the Lagrangian at the largest multiplier),
+/// the last the least-T̄ design (at the smallest); ε is evenly spaced between their F̄.
+pub fn trace_front(
+    eval: &ProfileEvaluation,
+    metric: Metric,
+    bounds: &Bounds,
+    start: &[f64],
+    points: usize,
+    control: &Control,
+    mut progress: impl FnMut(usize),
+) -> Result<Front, FrontError> {
+    let (ratios, unbalanced) = Ratios::new(eval, metric);
+    if unbalanced.iter().any(|u| !(u.is_finite() && *u > 0.0)) {
+        return Err(FrontError::Degenerate(
+            "the mechanism has no unbalanced shaking force or moment to trade".into(),
+        ));
+    }
+    if matches!(ratios.groups[0].aggregate, Aggregate::Max) && ratios.groups[0].count() == 0 {
+        return Err(FrontError::Degenerate("no samples".into()));
+    }
+    let tracer = Tracer {
+        ratios,
+        bounds,
+        start: start.to_vec(),
+    };
+    let [lambda_min, lambda_max] = LAMBDA_RANGE;
+    let least_force = tracer.scalarise(lambda_max);
+    let least_moment = tracer.scalarise(lambda_min);
+    let f_lo = tracer.ratios.values(&least_force.masses)[0];
+    let f_hi = tracer.ratios.values(&least_moment.masses)[0].max(f_lo);
+    let mut out = Vec::with_capacity(points);
+    for i in 0..points {
+        if control.is_cancelled() {
+            return Err(FrontError::Cancelled);
+        }
+        let point = if i == 0 {
+            let b = tracer.bound(&least_force, lambda_max, f_lo);
+            tracer.point(least_force.masses.clone(), f_lo, b, lambda_max)
+        } else if i + 1 == points {
+            let b = tracer.bound(&least_moment, lambda_min, f_hi);
+            tracer.point(least_moment.masses.clone(), f_hi, b, lambda_min)
+        } else {
+            let epsilon = f_lo + (f_hi - f_lo) * i as f64 / (points - 1) as f64;
+            tracer.constrained(epsilon, control)?
+        };
+        out.push(point);
+        progress(i + 1);
+    }
+    Ok(Front {
+        unbalanced,
+        points: out,
+    })
+}
