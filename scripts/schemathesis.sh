@@ -11,6 +11,8 @@ rules=(
     coupler_joint_on_rocker   # rocker_joint_mm <= rocker_mm: two fields
     counterweight_on_rocker   # radius_mm <= mechanism.rocker_mm when link is rocker: across objects
     bounds_order              # min <= initial <= max: three fields
+    placement_bounds_paired   # radius_min_mm with radius_max_mm, angle_min_deg with angle_max_deg: an if/then
+    angle_span                # angle_max_deg - angle_min_deg <= 360: two fields
     unique_names              # counterweight names differ: across array items
     weights_not_both_zero     # force_weight + moment_weight > 0: a sum of fields
     sample_cap                # the profiles' total samples <= the cap: durations times the rate

@@ -6,7 +6,10 @@
 //! with the constrained optimum minimising the Lagrangian φ(T̄) + λ·φ(F̄), where φ(v) = v²
 //! for `rms` (the squares are quadratics, and each Lagrangian is a bounded least-squares
 //! problem solved exactly) and φ(v) = v for `mean` and `peak` (each Lagrangian is the
-//! weighted objective of the certified optimum). F̄ at the Lagrangian's minimiser falls
+//! weighted objective of the certified optimum). The least-force end is the norms'
+//! Lagrangian T̄ + λ·F̄ at a large λ, whatever the metric: a norm is an exact penalty, and
+//! the certified optimum resolves the kink of F̄ = 0 (full force balance) where the
+//! squares would need an infinite multiplier. F̄ at the Lagrangian's minimiser falls
 //! as λ grows, so λ is found by bisection; the two bracketing minimisers are combined
 //! (F̄ and T̄ are convex, so the combination with F̄ = ε has T̄ at most the combination of
 //! theirs). Weak duality certifies each point: for any λ ≥ 0,
@@ -21,7 +24,7 @@
 //! that λ is dimensionless and the tolerances are relative.
 
 use super::certify::{Bounds, certified_optimum};
-use super::objective::{Aggregate, Group, Objective};
+use super::objective::{Group, Objective};
 use super::solvers::Control;
 use crate::domain::{Metric, Normalize, ObjectiveSettings};
 use crate::mechanism::ProfileEvaluation;
@@ -72,10 +75,17 @@ pub enum FrontError {
 /// Certificate tolerance the points are held to (relative).
 pub const CERTIFIED_GAP: f64 = 1e-9;
 
-/// Bisection steps on log λ, and the bracket: beyond it a ratio changes by less than
-/// rounding.
+/// Bisection steps on log λ, and the bracket of the squared (`rms`) Lagrangian: beyond
+/// it a ratio changes by less than rounding.
 const BISECTION_STEPS: usize = 100;
-const LAMBDA_RANGE: [f64; 2] = [1e-16, 1e18];
+const SQUARED_RANGE: [f64; 2] = [1e-16, 1e18];
+/// The multiplier of the least-force end, in the norms' terms: T̄ + λ·F̄ with a norm F̄ is
+/// an exact penalty, so above the constraint's multiplier its minimiser has the least F̄
+/// and, among those, the least T̄. Raised by 100× while its F̄ is above the separately
+/// certified least F̄.
+const PENALTY: f64 = 1e4;
+/// The smallest multiplier of the norms' Lagrangian (`mean`, `peak`): the least-T̄ end.
+const NORM_LEAST: f64 = 1e-12;
 
 /// F̄ and T̄ in ratio space: the force and moment groups of an unweighted objective,
 /// each divided by its unbalanced value.
@@ -109,7 +119,14 @@ impl Ratios {
         [self.groups[0].metric(masses), self.groups[1].metric(masses)]
     }
 
-    /// The objective λ·F̄ + T̄ (for `mean` and `peak`).
+    /// F̄ alone.
+    fn only_force(&self) -> Objective {
+        let mut o = self.weighted(1.0);
+        o.groups[1].weight = 0.0;
+        o
+    }
+
+    /// The objective λ·F̄ + T̄ (the norms' Lagrangian).
     fn weighted(&self, lambda: f64) -> Objective {
         let mut groups = self.groups.clone();
         groups[0].weight = lambda;
@@ -255,6 +272,8 @@ struct Tracer<'a> {
     ratios: Ratios,
     bounds: &'a Bounds,
     start: Vec<f64>,
+    /// The least-force end's multiplier (norms' terms).
+    penalty: f64,
 }
 
 impl Tracer<'_> {
@@ -295,9 +314,18 @@ impl Tracer<'_> {
         }
     }
 
+    /// The bracket of λ for the intermediate points.
+    fn range(&self) -> [f64; 2] {
+        if self.squared() {
+            SQUARED_RANGE
+        } else {
+            [NORM_LEAST, self.penalty]
+        }
+    }
+
     /// min T̄ subject to F̄ ≤ ε, between the multipliers of the two ends.
     fn constrained(&self, epsilon: f64, control: &Control) -> Result<FrontPoint, FrontError> {
-        let log = LAMBDA_RANGE.map(f64::ln);
+        let log = self.range().map(f64::ln);
         let (mut lo, mut hi) = (log[0], log[1]);
         let mut low = self.scalarise(lo.exp());
         let mut high = self.scalarise(hi.exp());
@@ -362,16 +390,24 @@ pub fn trace_front(
             "the mechanism has no unbalanced shaking force or moment to trade".into(),
         ));
     }
-    if matches!(ratios.groups[0].aggregate, Aggregate::Max) && ratios.groups[0].count() == 0 {
-        return Err(FrontError::Degenerate("no samples".into()));
-    }
-    let tracer = Tracer {
+    let mut tracer = Tracer {
         ratios,
         bounds,
         start: start.to_vec(),
+        penalty: PENALTY,
     };
-    let [lambda_min, lambda_max] = LAMBDA_RANGE;
-    let least_force = tracer.scalarise(lambda_max);
+    // The least-force end by the exact penalty, raised until its F̄ is the least F̄.
+    let least = certified_optimum(&tracer.ratios.only_force(), bounds, start).value;
+    let mut least_force = certified_lagrangian(&tracer.ratios, tracer.penalty, bounds, start);
+    for _ in 0..3 {
+        let f = tracer.ratios.values(&least_force.masses)[0];
+        if f <= least + 1e-12 * least.max(1.0) {
+            break;
+        }
+        tracer.penalty *= 100.0;
+        least_force = certified_lagrangian(&tracer.ratios, tracer.penalty, bounds, start);
+    }
+    let lambda_min = tracer.range()[0];
     let least_moment = tracer.scalarise(lambda_min);
     let f_lo = tracer.ratios.values(&least_force.masses)[0];
     let f_hi = tracer.ratios.values(&least_moment.masses)[0].max(f_lo);
@@ -381,8 +417,9 @@ pub fn trace_front(
             return Err(FrontError::Cancelled);
         }
         let point = if i == 0 {
-            let b = tracer.bound(&least_force, lambda_max, f_lo);
-            tracer.point(least_force.masses.clone(), f_lo, b, lambda_max)
+            // In the norms' terms: T̄* ≥ L(λ) − λ·ε.
+            let b = least_force.lower_bound - tracer.penalty * f_lo;
+            tracer.point(least_force.masses.clone(), f_lo, b, tracer.penalty)
         } else if i + 1 == points {
             let b = tracer.bound(&least_moment, lambda_min, f_hi);
             tracer.point(least_moment.masses.clone(), f_hi, b, lambda_min)

@@ -3,6 +3,7 @@
 
 pub mod ablation;
 pub mod certify;
+pub mod front;
 pub mod objective;
 pub mod placement;
 pub mod relaxation;

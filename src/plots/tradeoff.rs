@@ -4,6 +4,7 @@
 
 use super::PlotError;
 use super::chart::{self, FONT, SERIES_WIDTH};
+use crate::domain::Metric;
 use crate::report::ResultDocument;
 use crate::report::tradeoff::TradeoffSection;
 use plotters::prelude::*;
@@ -71,10 +72,11 @@ pub fn front(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotErro
     let caption = format!(
         "Force–moment front, {} mode, {} ({} points)",
         t.mode.as_str().to_uppercase(),
-        serde_json::to_value(t.metric)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default(),
+        match t.metric {
+            Metric::Rms => "RMS",
+            Metric::Mean => "mean",
+            Metric::Peak => "peak",
+        },
         t.front.len()
     );
     let subtitle = format!(
