@@ -47,7 +47,7 @@ fn random_engine() -> impl Strategy<Value = Value> {
                             "links": {"crank": {"cog_mm": [a / 3.0, 5]}, "coupler": {"cog_mm": [b / 2.0, 10]},
                                       "rocker": {"cog_mm": [c * 0.7, -4]}},
                             "layout": [
-                                {"origin_mm": [-d / 2.0, 0], "z_mm": {"crank": 50, "coupler": 40 + z, "rocker": 60}, "phase_deg": 0},
+                                {"origin_mm": [-d / 2.0, 0], "z_mm": {"crank": 50, "coupler": 40.0 + z, "rocker": 60}, "phase_deg": 0},
                                 {"origin_mm": [d / 2.0, 20], "rotation_deg": 180.0 + rot, "mirror": mirror, "z_mm": -50, "phase_deg": phase}
                             ]
                         },
@@ -124,10 +124,14 @@ fn design_coefficients_and_their_jacobian() {
     let d = space.design(&x);
     assert_eq!(d.masses, [1.5, 0.7, 2.2]);
     assert_eq!(d.radii, [0.12, 0.1, 0.2]);
-    assert_eq!(
-        space.coefficients(&x),
-        space.layout().coefficients(&d.masses, &d.positions())
-    );
+    for (a, b) in space
+        .coefficients(&x)
+        .iter()
+        .zip(space.layout().coefficients(&d.masses, &d.positions()))
+    {
+        // m·r² against m·(x² + y²): rounding only.
+        assert!((a - b).abs() <= 1e-15 * a.abs().max(1e-3), "{a} vs {b}");
+    }
     let jac = space.jacobian(&x);
     for i in 0..x.len() {
         let h = 1e-6;
@@ -145,7 +149,10 @@ fn design_coefficients_and_their_jacobian() {
 /// Berkof–Lowen: the linkage's centre of mass is stationary, for every crank angle, iff
 ///   m_c·r_c·e^{iφ_c} = −m₃·a·(1 − ρ₃/b) − m₂·ρ₂ and m_r·r_r·e^{iφ_r} = −m₃·c·ρ₃/b − m₄·ρ₄
 /// (ρ_i the link's centre of gravity in its body frame as a complex number). Force-only
-/// balancing over free radii and angles must find both products for both mechanisms.
+/// balancing over free radii and angles must find both products for both mechanisms. The
+/// second mechanism is mirrored, so its crank turns the other way: on one crankshaft
+/// turning one way, a phase only multiplies the crank's force by a constant e^{iψ} and
+/// the two crank weights could trade their products against each other.
 #[test]
 fn force_only_balancing_recovers_berkof_lowen() {
     let free = |name: &str, m: u8, link: &str, r: f64, rmax: f64| {
@@ -160,7 +167,7 @@ fn force_only_balancing_recovers_berkof_lowen() {
             "links": {"crank": {"cog_mm": [40, 8]}, "coupler": {"cog_mm": [120, 15]}, "rocker": {"cog_mm": [320, -10]}},
             "layout": [
                 {"origin_mm": [-225, 0], "z_mm": 50, "phase_deg": 0},
-                {"origin_mm": [-225, 0], "z_mm": -50, "phase_deg": 90}
+                {"origin_mm": [225, 0], "rotation_deg": 180, "mirror": true, "z_mm": -50, "phase_deg": 90}
             ]
         },
         "counterweights": [free("c1", 1, "crank", 100.0, 200.0), free("r1", 1, "rocker", 200.0, 600.0),
