@@ -4,17 +4,20 @@
 //! end to end) ≤ 100 ms.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use dcr::balancing::Bounds;
 use dcr::balancing::Control;
 use dcr::balancing::front::trace_front;
-use dcr::balancing::Bounds;
 use dcr::domain::{Limits, Metric};
 use dcr::kinds::accept_text;
 use dcr::mechanism::ProfileEvaluation;
 use std::hint::black_box;
 
 fn front(c: &mut Criterion) {
-    let accepted = accept_text(r#"{"preset": "paper", "kind": "tradeoff"}"#, &Limits::default())
-        .unwrap();
+    let accepted = accept_text(
+        r#"{"preset": "paper", "kind": "tradeoff"}"#,
+        &Limits::default(),
+    )
+    .unwrap();
     let job = &accepted.validated.job;
     let bounds = Bounds {
         lower: job.counterweights.iter().map(|c| c.min).collect(),
@@ -70,13 +73,16 @@ fn free_angles(c: &mut Criterion) {
         cw("mu3", 2, "crank", 100.0),
         cw("mu4", 2, "rocker", 200.0)
     );
-    c.bench_function("balance_job_vs_four_angles_free_swarm_polish_end_to_end", |b| {
-        b.iter(|| {
-            let job = accept_text(black_box(&text), &Limits::default()).unwrap();
-            let doc = job.run(&Control::default()).unwrap();
-            black_box(serde_json::to_string(&doc).unwrap())
-        })
-    });
+    c.bench_function(
+        "balance_job_vs_four_angles_free_swarm_polish_end_to_end",
+        |b| {
+            b.iter(|| {
+                let job = accept_text(black_box(&text), &Limits::default()).unwrap();
+                let doc = job.run(&Control::default()).unwrap();
+                black_box(serde_json::to_string(&doc).unwrap())
+            })
+        },
+    );
 }
 
 criterion_group!(benches, front, free_angles);

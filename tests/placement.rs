@@ -5,9 +5,9 @@
 mod support;
 
 use dcr::balancing::Control;
+use dcr::balancing::Objective;
 use dcr::balancing::placement::DesignSpace;
 use dcr::balancing::relaxation::{RelaxedSet, relaxation_bound};
-use dcr::balancing::Objective;
 use dcr::domain::{Metric, Normalize, ObjectiveSettings};
 use dcr::input::Rule;
 use dcr::mechanism::{Decomposition, ProfileEvaluation};
@@ -141,7 +141,11 @@ fn design_coefficients_and_their_jacobian() {
         let (qu, qd) = (space.coefficients(&up), space.coefficients(&down));
         for r in 0..qu.len() {
             let fd = (qu[r] - qd[r]) / (2.0 * h);
-            assert!((fd - jac[(r, i)]).abs() <= 1e-8, "∂q{r}/∂x{i}: {fd} vs {}", jac[(r, i)]);
+            assert!(
+                (fd - jac[(r, i)]).abs() <= 1e-8,
+                "∂q{r}/∂x{i}: {fd} vs {}",
+                jac[(r, i)]
+            );
         }
     }
 }
@@ -201,7 +205,11 @@ fn force_only_balancing_recovers_berkof_lowen() {
             );
         }
         let rms = doc.rms.as_ref().unwrap();
-        assert!(rms.vs.F.balanced <= 1e-5 * rms.vs.F.unbalanced, "{solver}: F left {}", rms.vs.F.balanced);
+        assert!(
+            rms.vs.F.balanced <= 1e-5 * rms.vs.F.unbalanced,
+            "{solver}: F left {}",
+            rms.vs.F.balanced
+        );
         assert!(balance.objective.lower_bound <= balance.objective.optimized);
     }
 }
@@ -251,7 +259,10 @@ proptest! {
 }
 
 fn rules(e: &dcr::input::ValidationError) -> Vec<(String, Option<Rule>)> {
-    e.violations.iter().map(|v| (v.pointer.clone(), v.rule)).collect()
+    e.violations
+        .iter()
+        .map(|v| (v.pointer.clone(), v.rule))
+        .collect()
 }
 
 #[test]
@@ -262,25 +273,69 @@ fn placement_bounds_are_validated_with_field_and_rule() {
         support::rejected(json!({"counterweights": [cw]}))
     };
     let e = with(json!({"radius_min_mm": 10}));
-    assert_eq!(rules(&e), [("/counterweights/0/radius_max_mm".into(), Some(Rule::PlacementBoundsPaired))]);
+    assert_eq!(
+        rules(&e),
+        [(
+            "/counterweights/0/radius_max_mm".into(),
+            Some(Rule::PlacementBoundsPaired)
+        )]
+    );
     let e = with(json!({"angle_max_deg": 10}));
-    assert_eq!(rules(&e), [("/counterweights/0/angle_min_deg".into(), Some(Rule::PlacementBoundsPaired))]);
+    assert_eq!(
+        rules(&e),
+        [(
+            "/counterweights/0/angle_min_deg".into(),
+            Some(Rule::PlacementBoundsPaired)
+        )]
+    );
     let e = with(json!({"radius_min_mm": 250, "radius_max_mm": 300}));
-    assert_eq!(rules(&e), [("/counterweights/0/radius_mm".into(), Some(Rule::BoundsOrder))]);
+    assert_eq!(
+        rules(&e),
+        [(
+            "/counterweights/0/radius_mm".into(),
+            Some(Rule::BoundsOrder)
+        )]
+    );
     let e = with(json!({"radius_min_mm": 100, "radius_max_mm": 700}));
-    assert_eq!(rules(&e), [("/counterweights/0/radius_max_mm".into(), Some(Rule::CounterweightOnRocker))]);
+    assert_eq!(
+        rules(&e),
+        [(
+            "/counterweights/0/radius_max_mm".into(),
+            Some(Rule::CounterweightOnRocker)
+        )]
+    );
     let e = with(json!({"angle_min_deg": 0, "angle_max_deg": 400}));
-    assert_eq!(rules(&e), [("/counterweights/0/angle_max_deg".into(), Some(Rule::AngleSpan))]);
+    assert_eq!(
+        rules(&e),
+        [(
+            "/counterweights/0/angle_max_deg".into(),
+            Some(Rule::AngleSpan)
+        )]
+    );
     let e = with(json!({"angle_min_deg": 190, "angle_max_deg": 200}));
-    assert_eq!(rules(&e), [("/counterweights/0/angle_deg".into(), Some(Rule::BoundsOrder))]);
+    assert_eq!(
+        rules(&e),
+        [(
+            "/counterweights/0/angle_deg".into(),
+            Some(Rule::BoundsOrder)
+        )]
+    );
     let e = with(json!({"radius_min_mm": -1, "radius_max_mm": 300}));
-    assert_eq!(rules(&e), [("/counterweights/0/radius_min_mm".into(), None)]);
+    assert_eq!(
+        rules(&e),
+        [("/counterweights/0/radius_min_mm".into(), None)]
+    );
     let e = with(json!({"angle_min_deg": -4000, "angle_max_deg": 300}));
-    assert_eq!(rules(&e), [("/counterweights/0/angle_min_deg".into(), None)]);
+    assert_eq!(
+        rules(&e),
+        [("/counterweights/0/angle_min_deg".into(), None)]
+    );
     // A radius range may start at the pivot, and a full turn is allowed.
-    support::accepted(json!({"counterweights": [{"name": "mu1", "mechanism": 1, "link": "rocker",
+    support::accepted(
+        json!({"counterweights": [{"name": "mu1", "mechanism": 1, "link": "rocker",
         "radius_mm": 200, "angle_deg": 180, "radius_min_mm": 0, "radius_max_mm": 640.3,
-        "angle_min_deg": 0, "angle_max_deg": 360}]}));
+        "angle_min_deg": 0, "angle_max_deg": 360}]}),
+    );
 }
 
 fn four_angles_free(solver: &str, mode: &str) -> Value {
@@ -314,11 +369,23 @@ fn free_angles_improve_on_fixed_placement_and_respect_the_bound() {
         let job = support::accepted(four_angles_free(solver, "cs"));
         let doc = job.run(&Control::default()).unwrap();
         let again = job.run(&Control::default()).unwrap();
-        assert_eq!(without_timing(&doc), without_timing(&again), "{solver} reruns bit for bit");
+        assert_eq!(
+            without_timing(&doc),
+            without_timing(&again),
+            "{solver} reruns bit for bit"
+        );
         let b = doc.balance.as_ref().unwrap();
         let o = &b.objective;
-        assert!(o.optimized <= fixed_optimum * (1.0 + 1e-9), "{solver}: {} vs fixed {fixed_optimum}", o.optimized);
-        assert!(o.lower_bound <= o.optimized && o.lower_bound > 0.0, "{solver}: bound {}", o.lower_bound);
+        assert!(
+            o.optimized <= fixed_optimum * (1.0 + 1e-9),
+            "{solver}: {} vs fixed {fixed_optimum}",
+            o.optimized
+        );
+        assert!(
+            o.lower_bound <= o.optimized && o.lower_bound > 0.0,
+            "{solver}: bound {}",
+            o.lower_bound
+        );
         assert_eq!(o.bound, dcr::report::balance::BoundKind::Relaxation);
         for c in &b.counterweights {
             let angle = c.optimized_angle_deg.expect("angle column");
@@ -326,7 +393,11 @@ fn free_angles_improve_on_fixed_placement_and_respect_the_bound() {
             assert!(c.radius_min_mm.is_none() && c.optimized_radius_mm.is_none());
         }
         // The RMS table is the re-simulated wrench of the optimised design.
-        let d = b.counterweights.iter().map(|c| (c.optimized_kg, c.optimized_angle_deg.unwrap())).collect::<Vec<_>>();
+        let d = b
+            .counterweights
+            .iter()
+            .map(|c| (c.optimized_kg, c.optimized_angle_deg.unwrap()))
+            .collect::<Vec<_>>();
         let placed = support::preset_job(json!({
             "kind": "analyze",
             "counterweights": [

@@ -259,7 +259,12 @@ fn box_lower_bound(m: &DMatrix<f64>, y: &DVector<f64>, bounds: &Bounds, x: &[f64
 }
 
 /// The `mean` and `peak` Lagrangian T̄ + λ·F̄ by the certified optimum.
-fn certified_lagrangian(ratios: &Ratios, lambda: f64, bounds: &Bounds, start: &[f64]) -> Scalarised {
+fn certified_lagrangian(
+    ratios: &Ratios,
+    lambda: f64,
+    bounds: &Bounds,
+    start: &[f64],
+) -> Scalarised {
     let c = certified_optimum(&ratios.weighted(lambda), bounds, start);
     Scalarised {
         masses: c.masses,

@@ -103,8 +103,16 @@ impl DesignSpace {
     pub fn design(&self, x: &[f64]) -> Design {
         Design {
             masses: self.entries.iter().map(|e| x[e.mass]).collect(),
-            radii: self.entries.iter().map(|e| e.radius.map_or(e.r, |i| x[i])).collect(),
-            angles: self.entries.iter().map(|e| e.angle.map_or(e.phi, |i| x[i])).collect(),
+            radii: self
+                .entries
+                .iter()
+                .map(|e| e.radius.map_or(e.r, |i| x[i]))
+                .collect(),
+            angles: self
+                .entries
+                .iter()
+                .map(|e| e.angle.map_or(e.phi, |i| x[i]))
+                .collect(),
         }
     }
 
@@ -268,7 +276,11 @@ pub fn polish(objective: &Objective, space: &DesignSpace, start: &[f64]) -> Vec<
             let top = hf.diagonal().amax().max(1e-300);
             let step = (0..10)
                 .find_map(|k| {
-                    let damping = if k == 0 { 0.0 } else { top * 10f64.powi(k - 14) };
+                    let damping = if k == 0 {
+                        0.0
+                    } else {
+                        top * 10f64.powi(k - 14)
+                    };
                     let mut h = hf.clone();
                     for d in 0..free.len() {
                         h[(d, d)] += damping;

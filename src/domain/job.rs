@@ -77,7 +77,13 @@ impl Job {
     /// radius `radii[j]` (m) and angle `angles[j]` (rad); no placement variables left.
     pub fn placed(&self, masses: &[f64], radii: &[f64], angles: &[f64]) -> Job {
         let mut job = self.clone();
-        for (((c, m), r), phi) in job.counterweights.iter_mut().zip(masses).zip(radii).zip(angles) {
+        for (((c, m), r), phi) in job
+            .counterweights
+            .iter_mut()
+            .zip(masses)
+            .zip(radii)
+            .zip(angles)
+        {
             if c.placement.is_free() {
                 c.position = Counterweight::position_at(*r, *phi);
                 c.placement = CounterweightPlacement {

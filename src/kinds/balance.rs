@@ -60,8 +60,8 @@ impl JobHandler for Balance {
             return Err(Failure::Cancelled);
         }
         let coefficients = &main.coefficients;
-        let vibration = pipeline::analyse(job, coefficients, cs_masses.as_deref())
-            .map_err(RunError::from)?;
+        let vibration =
+            pipeline::analyse(job, coefficients, cs_masses.as_deref()).map_err(RunError::from)?;
         let engine =
             ResultDocument::engine_at(JobKind::Balance, job, &evals, main.masses(), coefficients);
         Ok(ResultDocument {

@@ -110,8 +110,16 @@ pub fn optimise(
     let certified = balancing::certified_optimum(&objective, &bounds, &initial);
     let design = Design {
         masses: solver.masses.clone(),
-        radii: job.counterweights.iter().map(|c| c.placement.radius).collect(),
-        angles: job.counterweights.iter().map(|c| c.placement.angle).collect(),
+        radii: job
+            .counterweights
+            .iter()
+            .map(|c| c.placement.radius)
+            .collect(),
+        angles: job
+            .counterweights
+            .iter()
+            .map(|c| c.placement.angle)
+            .collect(),
     };
     Ok(Optimisation {
         mode,

@@ -7,12 +7,8 @@ use crate::balancing::front::{CERTIFIED_GAP, FrontError, trace_front};
 use crate::balancing::placement::{Design, DesignSpace, PlacedObjective, polish};
 use crate::balancing::relaxation::{RelaxedSet, relaxation_bound};
 use crate::balancing::solvers::{Cost, MAX_VARIABLES};
-use crate::balancing::{
-    Bounds, Control, Objective, Progress, SolveError, certified_optimum,
-};
-use crate::domain::{
-    BalanceSettings, Job, Metric, Normalize, ObjectiveSettings, TradeoffSettings,
-};
+use crate::balancing::{Bounds, Control, Objective, Progress, SolveError, certified_optimum};
+use crate::domain::{BalanceSettings, Job, Metric, Normalize, ObjectiveSettings, TradeoffSettings};
 use crate::mechanism::ProfileEvaluation;
 
 /// One point of the front, in SI.
@@ -86,8 +82,16 @@ fn report(control: &Control, done: usize, points: usize, best: f64, masses: &[f6
 fn fixed_design(job: &Job, masses: &[f64]) -> Design {
     Design {
         masses: masses.to_vec(),
-        radii: job.counterweights.iter().map(|c| c.placement.radius).collect(),
-        angles: job.counterweights.iter().map(|c| c.placement.angle).collect(),
+        radii: job
+            .counterweights
+            .iter()
+            .map(|c| c.placement.radius)
+            .collect(),
+        angles: job
+            .counterweights
+            .iter()
+            .map(|c| c.placement.angle)
+            .collect(),
     }
 }
 
@@ -205,9 +209,11 @@ fn placement_front(
         [t[0] / unbalanced[0], t[1] / unbalanced[1]]
     };
     let run = |cost: &dyn Cost| -> Result<Vec<f64>, SolveError> {
-        Ok(crate::pipeline::balance::solve_multistart(cost, &space, solver, control)?
-            .0
-            .masses)
+        Ok(
+            crate::pipeline::balance::solve_multistart(cost, &space, solver, control)?
+                .0
+                .masses,
+        )
     };
     let by_weights = |w: [f64; 2]| -> Result<Vec<f64>, SolveError> {
         let o = objective(eval, metric, w);
@@ -272,4 +278,3 @@ fn placement_front(
         weighted: None,
     })
 }
-

@@ -55,10 +55,7 @@ pub fn front(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotErro
     ];
     if let Some(w) = &t.weighted_optimum {
         marks.push(Mark {
-            label: format!(
-                "{}/{} weighted optimum",
-                w.force_weight, w.moment_weight
-            ),
+            label: format!("{}/{} weighted optimum", w.force_weight, w.moment_weight),
             color: chart::CS_BALANCED,
             at: (w.force_ratio, w.moment_ratio),
         });

@@ -190,7 +190,9 @@ impl BalanceSection {
                         angle_min_deg: p.angle_bounds.map(|b| b[0].to_degrees()),
                         initial_angle_deg: p.angle_bounds.map(|_| p.angle.to_degrees()),
                         angle_max_deg: p.angle_bounds.map(|b| b[1].to_degrees()),
-                        optimized_angle_deg: p.angle_bounds.map(|_| o.design.angles[j].to_degrees()),
+                        optimized_angle_deg: p
+                            .angle_bounds
+                            .map(|_| o.design.angles[j].to_degrees()),
                     }
                 })
                 .collect(),

@@ -114,7 +114,11 @@ pub struct TradeoffSection {
     pub weighted_optimum: Option<WeightedPoint>,
 }
 
-fn point(p: &TradeoffPoint, counterweights: &[Counterweight], unbalanced: [f64; 2]) -> FrontPointReport {
+fn point(
+    p: &TradeoffPoint,
+    counterweights: &[Counterweight],
+    unbalanced: [f64; 2],
+) -> FrontPointReport {
     let d = &p.design;
     FrontPointReport {
         force_n: p.force,
@@ -141,13 +145,24 @@ fn point(p: &TradeoffPoint, counterweights: &[Counterweight], unbalanced: [f64; 
 /// The knee: nearest the ideal point in ratio space.
 pub fn knee(front: &[FrontPointReport]) -> usize {
     let ideal = [
-        front.iter().map(|p| p.force_ratio).fold(f64::INFINITY, f64::min),
-        front.iter().map(|p| p.moment_ratio).fold(f64::INFINITY, f64::min),
+        front
+            .iter()
+            .map(|p| p.force_ratio)
+            .fold(f64::INFINITY, f64::min),
+        front
+            .iter()
+            .map(|p| p.moment_ratio)
+            .fold(f64::INFINITY, f64::min),
     ];
     front
         .iter()
         .enumerate()
-        .map(|(i, p)| (i, (p.force_ratio - ideal[0]).hypot(p.moment_ratio - ideal[1])))
+        .map(|(i, p)| {
+            (
+                i,
+                (p.force_ratio - ideal[0]).hypot(p.moment_ratio - ideal[1]),
+            )
+        })
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map_or(0, |(i, _)| i)
 }

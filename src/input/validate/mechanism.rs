@@ -322,21 +322,30 @@ fn check_placement(
             ck.cross(
                 Rule::BoundsOrder,
                 format!("{at}/{initial_name}"),
-                format!("bounds must satisfy {} <= {initial_name}: {initial} < {lo}", names[0]),
+                format!(
+                    "bounds must satisfy {} <= {initial_name}: {initial} < {lo}",
+                    names[0]
+                ),
             );
         }
         if initial > hi {
             ck.cross(
                 Rule::BoundsOrder,
                 format!("{at}/{initial_name}"),
-                format!("bounds must satisfy {initial_name} <= {}: {initial} > {hi}", names[1]),
+                format!(
+                    "bounds must satisfy {initial_name} <= {}: {initial} > {hi}",
+                    names[1]
+                ),
             );
         }
         if lo > hi {
             ck.cross(
                 Rule::BoundsOrder,
                 format!("{at}/{}", names[1]),
-                format!("bounds must satisfy {} <= {}: {hi} < {lo}", names[0], names[1]),
+                format!(
+                    "bounds must satisfy {} <= {}: {hi} < {lo}",
+                    names[0], names[1]
+                ),
             );
         }
         Some([lo, hi])
