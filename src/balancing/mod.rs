@@ -3,7 +3,10 @@
 
 pub mod ablation;
 pub mod certify;
+pub mod front;
 pub mod objective;
+pub mod placement;
+pub mod relaxation;
 pub mod solvers;
 
 pub use certify::{Bounds, Certified, certified_optimum};
