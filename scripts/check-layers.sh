@@ -20,10 +20,11 @@ check() {
         fi
     done
 }
-check domain input mechanism balancing vibration pipeline report kinds plots queue service units
-check mechanism input pipeline report kinds plots queue service units
-check balancing input pipeline report kinds plots queue service units
-check vibration input pipeline report kinds plots queue service units
+check domain input mechanism balancing vibration mounts pipeline report kinds plots queue service units
+check mechanism input mounts pipeline report kinds plots queue service units
+check balancing input mounts pipeline report kinds plots queue service units
+check vibration input mounts pipeline report kinds plots queue service units
+check mounts input pipeline report kinds plots queue service units
 check pipeline input report kinds plots queue service
 check report kinds plots queue service
 check input pipeline report kinds plots queue service
@@ -31,7 +32,7 @@ check kinds plots queue service
 check plots kinds queue service
 check queue service plots
 
-for kernel in mechanism balancing vibration; do
+for kernel in mechanism balancing vibration mounts; do
     if hits=$(grep -rnE "\b(serde|utoipa|axum|tokio|sqlx)\b" "src/$kernel" --include=*.rs | grep -v "^src/$kernel/tests/"); then
         fail "the SI kernel src/$kernel uses serde or service crates:"; echo "$hits" >&2
     fi

@@ -7,11 +7,12 @@
 //! - [`domain`]: validated SI types and the closed sets every layer shares;
 //! - the SI kernels, with no serde, unit conversion or decimation: [`mechanism`]
 //!   (kinematics and the shaking wrench), [`balancing`] (objective, solvers,
-//!   certificate), [`vibration`] (the block on its mounts);
+//!   certificate), [`vibration`] (the block on its mounts), [`mounts`] (mount design
+//!   and identification);
 //! - [`pipeline`]: runs the computations of a job and returns typed SI outcomes;
 //! - [`report`]: the result document, declared once, and the one place that converts
 //!   units, names and decimates;
-//! - [`kinds`]: the job kinds as handlers (`balance`, `analyze`), registered in one place;
+//! - [`kinds`]: the job kinds as handlers (`balance`, `analyze`, `mounts`), registered in one place;
 //! - [`plots`]: SVG drawings read from the result document;
 //! - [`queue`]: the durable job store, its backends and the workers, generic over kinds;
 //! - [`service`]: HTTP, the server and its configuration.
@@ -22,6 +23,7 @@ pub mod domain;
 pub mod input;
 pub mod kinds;
 pub mod mechanism;
+pub mod mounts;
 pub mod pipeline;
 pub mod plots;
 pub mod queue;

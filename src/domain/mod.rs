@@ -3,9 +3,11 @@
 //! unless the paper's symbol is the name) and in the OpenAPI document; no layer matches
 //! on their names as strings.
 
+pub mod design;
 pub mod job;
 pub mod model;
 
+pub use design::*;
 pub use job::*;
 pub use model::*;
 
@@ -57,16 +59,19 @@ pub enum JobKind {
     Balance,
     /// Analyse with the given `counterweights[].mass_kg`.
     Analyze,
+    /// Design or identify the mounts (`mounts_design`), then analyse the optimised block.
+    Mounts,
 }
 
 impl JobKind {
-    pub const ALL: [JobKind; 2] = [JobKind::Balance, JobKind::Analyze];
+    pub const ALL: [JobKind; 3] = [JobKind::Balance, JobKind::Analyze, JobKind::Mounts];
 
     /// The wire name (`balance`, …), as stored and filtered on.
     pub fn as_str(self) -> &'static str {
         match self {
             JobKind::Balance => "balance",
             JobKind::Analyze => "analyze",
+            JobKind::Mounts => "mounts",
         }
     }
 

@@ -25,6 +25,9 @@ pub fn canonical(doc: &JobDocument, validated: &Validated) -> JobDocument {
     {
         wire.mass_kg = Some(domain.mass);
     }
+    if let (Some(d), Some(m)) = (out.mounts_design.as_mut(), validated.mounts.as_ref()) {
+        d.resolve_defaults(&m.budget, doc.speeds.cs.rpm);
+    }
     out.analysis = match doc.analysis.settings() {
         None => Toggle::Switch(false),
         Some(a) => Toggle::With(AnalysisDto {

@@ -49,6 +49,26 @@ pub enum Rule {
     CounterweightsRequired,
     /// A value stays finite once converted to SI units.
     SiOverflow,
+    /// A `mounts` job needs a `mounts_design` section.
+    MountsDesignRequired,
+    /// A design pointer addresses a listed numeric field of an existing mount.
+    DesignPointer,
+    /// A design variable's bounds (and its ties' scaled bounds) lie within its field's range.
+    DesignRange,
+    /// A field is set by one variable or tie only.
+    DuplicatePointer,
+    /// A variable is not tied to itself.
+    TieToSelf,
+    /// Ties do not lead from a variable back to itself.
+    TieCycle,
+    /// A tie joins fields of one kind and unit.
+    TieUnits,
+    /// A design objective has at least one term.
+    TermsRequired,
+    /// A frequency window names its mode by exactly one of `dof` and `mode`.
+    WindowTarget,
+    /// Measured frequencies are in ascending order.
+    Ascending,
 }
 
 impl fmt::Display for Violation {

@@ -5,6 +5,7 @@
 
 pub mod canonical;
 pub mod de;
+pub mod design;
 pub mod error;
 pub mod merge;
 pub mod presets;

@@ -41,6 +41,10 @@ pub struct JobDocument {
     #[serde(default = "default_max_points")]
     #[schema(schema_with = crate::input::ranges::integers::max_points)]
     pub max_points: usize,
+    /// The design variables and objective of a `mounts` job.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub mounts_design: Option<super::design::MountsDesignDto>,
 }
 
 pub fn default_sample_rate() -> f64 {

@@ -5,6 +5,7 @@
 
 mod analyze;
 mod balance;
+mod mounts;
 
 use crate::domain::{ErrorCode, JobKind, Limits};
 use crate::input::{self, JobDocument, Validated, ValidationError};
@@ -29,6 +30,7 @@ pub fn handler(kind: JobKind) -> &'static dyn JobHandler {
     match kind {
         JobKind::Balance => &balance::Balance,
         JobKind::Analyze => &analyze::Analyze,
+        JobKind::Mounts => &mounts::Mounts,
     }
 }
 

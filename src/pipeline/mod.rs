@@ -4,10 +4,12 @@
 
 pub mod analysis;
 pub mod balance;
+pub mod mounts;
 
 pub use crate::balancing::{Control, Progress};
 pub use analysis::{CaseResponse, ResponseOutcome, VibrationOutcome, analyse, crank_bearing};
 pub use balance::{Optimisation, optimise};
+pub use mounts::{MountsOutcome, design_mounts};
 
 use crate::balancing::SolveError;
 use crate::vibration::VibrationError;

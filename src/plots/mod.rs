@@ -13,10 +13,12 @@
 //! | `velocity` | COG velocities per response case (Figs. 8, 11) | time (s), mm/s |
 //! | `spectrum` | their amplitude spectra (Fig. 10) | Hz, mm/s |
 //! | `campbell` | orders vs speed against f_n, safe bands | rpm, Hz |
+//! | `decoupling` | kinetic energy per mode and DOF, initial and optimised mounts | mode, DOF (%) |
 
 pub mod campbell;
 pub mod chart;
 pub mod convergence;
+pub mod decoupling;
 pub mod frf;
 pub mod modes;
 pub mod traces;
@@ -50,10 +52,11 @@ pub enum PlotName {
     Velocity,
     Spectrum,
     Campbell,
+    Decoupling,
 }
 
 impl PlotName {
-    pub const ALL: [PlotName; 9] = [
+    pub const ALL: [PlotName; 10] = [
         PlotName::Forces,
         PlotName::Moments,
         PlotName::Convergence,
@@ -63,6 +66,7 @@ impl PlotName {
         PlotName::Velocity,
         PlotName::Spectrum,
         PlotName::Campbell,
+        PlotName::Decoupling,
     ];
 
     pub fn as_str(self) -> &'static str {
@@ -76,6 +80,7 @@ impl PlotName {
             PlotName::Velocity => "velocity",
             PlotName::Spectrum => "spectrum",
             PlotName::Campbell => "campbell",
+            PlotName::Decoupling => "decoupling",
         }
     }
 
@@ -94,6 +99,7 @@ impl PlotName {
             PlotName::Velocity => "Velocity response, unbalanced vs balanced",
             PlotName::Spectrum => "Velocity amplitude spectra",
             PlotName::Campbell => "Campbell diagram",
+            PlotName::Decoupling => "Mount design: mode decoupling",
         }
     }
 
@@ -106,6 +112,7 @@ impl PlotName {
             PlotName::Frf => (900, 700),
             PlotName::Modes => (1050, 720),
             PlotName::Convergence | PlotName::Participation | PlotName::Campbell => (900, 560),
+            PlotName::Decoupling => (1100, 460),
         }
     }
 
@@ -122,6 +129,7 @@ impl PlotName {
             PlotName::Velocity => traces::check_velocity(data),
             PlotName::Spectrum => traces::check_spectrum(data),
             PlotName::Campbell => campbell::check(data),
+            PlotName::Decoupling => decoupling::check(data),
         }
     }
 }
@@ -188,6 +196,7 @@ pub fn render(
         PlotName::Velocity => traces::velocity(data, size),
         PlotName::Spectrum => traces::spectrum(data, size),
         PlotName::Campbell => campbell::campbell(data, size),
+        PlotName::Decoupling => decoupling::decoupling(data, size),
     }
 }
 

@@ -77,7 +77,7 @@ pub struct SolverSection {
 }
 
 impl SolverSection {
-    fn of(r: &SolverReport) -> SolverSection {
+    pub fn of(r: &SolverReport) -> SolverSection {
         SolverSection {
             method: r.method,
             iterations: r.iterations,

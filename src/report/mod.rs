@@ -9,12 +9,14 @@
 
 pub mod balance;
 pub mod decimate;
+pub mod mounts;
 pub mod vibration;
 pub mod wrench;
 
 pub use balance::{
     BalanceSection, Comparison, CounterweightBounds, ObjectiveReport, SolverSection,
 };
+pub use mounts::MountsSection;
 pub use vibration::*;
 pub use wrench::{Components, RmsRow, Traces, rms_table};
 
@@ -120,6 +122,11 @@ pub struct ResultDocument {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(nullable = false)]
     pub verification: Option<VerificationSection>,
+    /// `kind: "mounts"`: the design variables, the objective and both designs; the
+    /// vibration sections beside it are those of the optimised design.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub mounts: Option<MountsSection>,
 }
 
 impl ResultDocument {
@@ -153,6 +160,7 @@ impl ResultDocument {
             critical_speeds: None,
             response: None,
             verification: None,
+            mounts: None,
         }
     }
 

@@ -4,13 +4,14 @@
 
 pub mod analysis;
 mod balance;
+pub mod design;
 mod engine;
 mod mechanism;
 
 use super::error::{Checker, Rule, ValidationError};
 use super::wire::JobDocument;
 pub use crate::domain::Limits;
-use crate::domain::{BalanceSettings, Job, JobKind};
+use crate::domain::{BalanceSettings, Job, JobKind, MountDesign};
 
 /// Every section of a document in SI. A kind takes the sections it runs on.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,6 +19,8 @@ pub struct Validated {
     pub kind: JobKind,
     pub job: Job,
     pub balance: BalanceSettings,
+    /// `mounts_design`, when the document has one.
+    pub mounts: Option<MountDesign>,
 }
 
 /// Checks every section of `doc` against the document's rules and the server's `limits`.
@@ -79,6 +82,7 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
         );
     }
     let balance = balance::check_balance(&mut ck, &doc.balance, limits);
+    let mounts = design::check_design(&mut ck, doc, limits);
     if ck.is_clean()
         && analysis.needs_block()
         && let Err(e) = engine::check_block(&block)
@@ -98,5 +102,6 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
             max_points: doc.max_points,
         },
         balance,
+        mounts,
     })
 }
