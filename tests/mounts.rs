@@ -322,7 +322,7 @@ fn the_energy_table_agrees_with_a_symmetric_square_root_reduction() {
         let phi: Vector6<f64> = m_inv_sqrt * e.eigenvectors.column(j);
         let mphi = m * phi;
         let total = phi.dot(&mphi);
-        let mut sum = 0.0;
+        let mut sum = 0.0_f64;
         for d in 0..6 {
             let pct = 100.0 * phi[d] * mphi[d] / total;
             assert!(
@@ -393,7 +393,7 @@ fn the_order_margin_penalty_is_zero_exactly_when_no_frequency_is_in_a_band() {
     let hi2 = 1.1 * 2.0 * 5000.0 / 60.0;
     let lo2 = 0.9 * 2.0 * 800.0 / 60.0;
     let expected =
-        ((20.0 - lo1) / 20.0_f64).powi(2) + ((100.0 - lo2).min(hi2 - 100.0) / 100.0_f64).powi(2);
+        ((20.0 - lo1) / 20.0_f64).powi(2) + ((100.0_f64 - lo2).min(hi2 - 100.0) / 100.0).powi(2);
     let got = terms::order_margin(&inside, &margin);
     assert!((got - expected).abs() < 1e-15, "{got} vs {expected}");
     assert!(got > 0.0);
@@ -717,13 +717,18 @@ fn every_bad_design_is_named_with_its_field_and_rule() {
         Some(dcr::input::Rule::MountsDesignRequired)
     );
     // An initial design that does not hold the block (every stiffness tied to zero).
-    let e = dcr::kinds::accept(
-        json!({"preset": "paper", "kind": "mounts", "mounts_design": {
-            "variables": [0, 1, 2].iter().map(|&a| json!({
+    let variables: Vec<Value> = (0..3)
+        .map(|a| {
+            json!({
                 "pointer": format!("/engine/mounts/0/stiffness_n_per_mm/{a}"),
                 "min": 0, "max": 3000,
                 "tied": ties("stiffness_n_per_mm", a, [0.0, 0.0, 0.0]),
-            })).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let e = dcr::kinds::accept(
+        json!({"preset": "paper", "kind": "mounts", "mounts_design": {
+            "variables": variables,
             "objective": {"match": {"frequencies_hz": TABLE5}}}}),
         &Limits::default(),
     )

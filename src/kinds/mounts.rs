@@ -5,7 +5,7 @@ use super::{AcceptedJob, Failure, JobHandler};
 use crate::domain::JobKind;
 use crate::input::{Rule, ValidationError};
 use crate::mechanism::Evaluations;
-use crate::pipeline::{self, Control, RunError};
+use crate::pipeline::{self, Control};
 use crate::report::{MountsSection, ResultDocument, VibrationSections};
 
 pub struct Mounts;

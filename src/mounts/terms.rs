@@ -41,7 +41,7 @@ pub struct DesignMode {
 pub fn design_modes(m: &Matrix6<f64>, k: &Matrix6<f64>) -> Option<Vec<DesignMode>> {
     let (omega_sq, shapes) = generalised_eigen(m, k).ok()?;
     let largest = omega_sq.max();
-    if !(largest > 0.0) || omega_sq[0] <= RIGID_BODY_REL_TOL * largest {
+    if largest.is_nan() || largest <= 0.0 || omega_sq[0] <= RIGID_BODY_REL_TOL * largest {
         return None;
     }
     Some(

@@ -199,16 +199,13 @@ pub(crate) fn check_design(
                             tie.pointer
                         ),
                     );
-                    continue;
+                } else {
+                    duplicate(ck, &format!("{tat}/pointer"), &tie.pointer, j, None);
                 }
+                continue;
             }
             if let Some(&(_, j, u)) = seen.iter().find(|(h, ..)| *h == g) {
                 duplicate(ck, &format!("{tat}/pointer"), &tie.pointer, j, u);
-                continue;
-            }
-            if own.iter().any(|o| *o == Some(g)) {
-                let j = own.iter().position(|o| *o == Some(g)).unwrap_or(0);
-                duplicate(ck, &format!("{tat}/pointer"), &tie.pointer, j, None);
                 continue;
             }
             seen.push((g, i, Some(t)));
