@@ -42,7 +42,9 @@ fn optimisation(c: &mut Criterion) {
     let force = r#"{"order_margin": {"orders": [1, 2], "rpm_range": [800, 5000], "margin_pct": 10},
         "transmitted_force": {"rpm": 2000}, "static_deflection": {"max_mm": 3}}"#;
     let mut group = c.benchmark_group("mounts");
-    group.sample_size(10).measurement_time(Duration::from_secs(10));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
     for (name, objective) in [
         ("swarm_40x200_polish_modal_terms", modal),
         ("swarm_40x200_polish_with_transmitted_force", force),
@@ -55,9 +57,7 @@ fn optimisation(c: &mut Criterion) {
         let space = design_space(job, design);
         group.bench_function(name, |b| {
             b.iter(|| {
-                black_box(
-                    optimise_mounts(&space, design, &harmonics, &Control::default()).unwrap(),
-                )
+                black_box(optimise_mounts(&space, design, &harmonics, &Control::default()).unwrap())
             })
         });
     }

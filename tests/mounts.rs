@@ -115,7 +115,10 @@ fn natural_frequencies(engine: Value) -> (Vec<f64>, System) {
 fn identification_recovers_the_tied_stiffnesses_from_a_wrong_start() {
     let truth = [1500.0, 900.0, 2200.0];
     let (measured, system) = natural_frequencies(synthetic_engine(truth));
-    assert!(measured.windows(2).all(|w| w[1] - w[0] > 0.1), "{measured:?}");
+    assert!(
+        measured.windows(2).all(|w| w[1] - w[0] > 0.1),
+        "{measured:?}"
+    );
 
     // The Jacobian of ω² in the three per-axis stiffnesses, by linearity: K_a is K of
     // the same layout with only axis a stiff (1 N/m).
@@ -187,7 +190,9 @@ fn the_papers_table_5_is_matched_to_its_stated_accuracy() {
     assert!(rms <= 0.0040, "RMS error {:.4} %", 100.0 * rms);
     assert!(worst <= 0.0055, "worst error {:.4} %", 100.0 * worst);
     // The term is the sum of the squared relative errors the test recomputed.
-    let term = m["objective"]["terms"]["match"]["optimized"].as_f64().unwrap();
+    let term = m["objective"]["terms"]["match"]["optimized"]
+        .as_f64()
+        .unwrap();
     assert!((term - 6.0 * rms * rms).abs() < 1e-12);
     // The least-squares design: 1670.3 / 1580.7 / 1763.0 N/mm at (±426.8, ±256.2, 0) mm.
     let found: Vec<f64> = m["variables"]
@@ -267,7 +272,12 @@ fn the_order_margin_example_leaves_no_frequency_in_a_band() {
             }
         }
     }
-    assert!(m["optimized"]["order_margin"]["inside"].as_array().unwrap().is_empty());
+    assert!(
+        m["optimized"]["order_margin"]["inside"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
     // Roll decoupled ≥ 90 %, or the result says by how much it is missed.
     let target = &m["optimized"]["decoupling"][0];
     assert_eq!(target["dof"], "rz");
@@ -384,7 +394,14 @@ fn the_order_margin_penalty_is_zero_exactly_when_no_frequency_is_in_a_band() {
     let clear = modes_at(&[3.0, 5.0, 8.0, 11.9, 190.0, 250.0]);
     assert_eq!(terms::order_margin(&clear, &margin), 0.0);
     // On a band's end is not inside it.
-    let edge = modes_at(&[3.0, 5.0, 8.0, 0.9 * 800.0 / 60.0, 1.1 * 2.0 * 5000.0 / 60.0, 250.0]);
+    let edge = modes_at(&[
+        3.0,
+        5.0,
+        8.0,
+        0.9 * 800.0 / 60.0,
+        1.1 * 2.0 * 5000.0 / 60.0,
+        250.0,
+    ]);
     assert_eq!(terms::order_margin(&edge, &margin), 0.0);
     // 20 Hz: 8 Hz inside order 1's band, outside order 2's; 100 Hz: outside order 1's,
     // 76 Hz inside order 2's band (from 24) but 83.33 from its top.
@@ -435,12 +452,14 @@ fn static_deflection_is_the_weight_over_the_parallel_stiffness_on_a_symmetric_la
     // them anisotropic: the weight along −y (or x) deflects every mount by m·g/(4 k_axis)
     // and the block does not turn.
     let k = [1200.0, 800.0, 1500.0];
-    let job = support::preset_job(json!({"kind": "analyze", "analysis": false, "engine": {"mounts": [
-        {"position_mm": [400, 245, 0], "stiffness_n_per_mm": k, "damping_n_s_per_mm": [0.1, 0.1, 0.1]},
-        {"position_mm": [400, -245, 0], "stiffness_n_per_mm": k, "damping_n_s_per_mm": [0.1, 0.1, 0.1]},
-        {"position_mm": [-400, 245, 0], "stiffness_n_per_mm": k, "damping_n_s_per_mm": [0.1, 0.1, 0.1]},
-        {"position_mm": [-400, -245, 0], "stiffness_n_per_mm": k, "damping_n_s_per_mm": [0.1, 0.1, 0.1]},
-    ]}}));
+    let job = support::preset_job(
+        json!({"kind": "analyze", "analysis": false, "engine": {"mounts": [
+            {"position_mm": [400, 245, 0], "stiffness_n_per_mm": k, "damping_n_s_per_mm": [0.1, 0.1, 0.1]},
+            {"position_mm": [400, -245, 0], "stiffness_n_per_mm": k, "damping_n_s_per_mm": [0.1, 0.1, 0.1]},
+            {"position_mm": [-400, 245, 0], "stiffness_n_per_mm": k, "damping_n_s_per_mm": [0.1, 0.1, 0.1]},
+            {"position_mm": [-400, -245, 0], "stiffness_n_per_mm": k, "damping_n_s_per_mm": [0.1, 0.1, 0.1]},
+        ]}}),
+    );
     let (kk, _) = stiffness_damping(&job.block.mounts);
     let mass = job.block.mass;
     for (gravity, axis) in [([0.0, -9.81, 0.0], 1), ([3.0, 0.0, 0.0], 0)] {
@@ -449,7 +468,10 @@ fn static_deflection_is_the_weight_over_the_parallel_stiffness_on_a_symmetric_la
         for d in &u {
             let mut expected = Vector3::zeros();
             expected[axis] = by_hand;
-            assert!((d - expected).norm() < 1e-12 * by_hand.abs(), "{d} vs {expected}");
+            assert!(
+                (d - expected).norm() < 1e-12 * by_hand.abs(),
+                "{d} vs {expected}"
+            );
         }
         // The penalty with max at half the sag: 4 mounts × ((2 max − max)/max)² = 4.
         let max = 0.5 * by_hand.abs();
@@ -569,7 +591,10 @@ fn a_mounts_job_reruns_bit_for_bit_and_reports_progress() {
     assert!(ky < 1900.0);
     // The canonical document states the defaults it ran with.
     let canon = serde_json::to_value(&job.document).unwrap();
-    assert_eq!(canon["mounts_design"]["objective"]["transmitted_force"]["rpm"], 2000.0);
+    assert_eq!(
+        canon["mounts_design"]["objective"]["transmitted_force"]["rpm"],
+        2000.0
+    );
     assert_eq!(canon["mounts_design"]["tolerance"], 1e-12);
 }
 
@@ -590,8 +615,13 @@ fn violation(design: Value) -> (String, Option<String>) {
     let v = &e.violations[0];
     (
         v.pointer.clone(),
-        v.rule
-            .map(|r| serde_json::to_value(r).unwrap().as_str().unwrap().to_string()),
+        v.rule.map(|r| {
+            serde_json::to_value(r)
+                .unwrap()
+                .as_str()
+                .unwrap()
+                .to_string()
+        }),
     )
 }
 
@@ -604,7 +634,9 @@ fn every_bad_design_is_named_with_its_field_and_rule() {
     let k0 = "/engine/mounts/0/stiffness_n_per_mm/0";
     let cases: Vec<(Value, &str, Option<&str>)> = vec![
         (
-            with_variable(json!({"pointer": "/engine/mounts/7/stiffness_n_per_mm/0", "min": 1, "max": 2})),
+            with_variable(
+                json!({"pointer": "/engine/mounts/7/stiffness_n_per_mm/0", "min": 1, "max": 2}),
+            ),
             "/mounts_design/variables/0/pointer",
             Some("design_pointer"),
         ),
@@ -709,8 +741,11 @@ fn every_bad_design_is_named_with_its_field_and_rule() {
         assert_eq!(r.as_deref(), rule, "{design}");
     }
     // A mounts job without a design.
-    let e = dcr::kinds::accept(json!({"preset": "paper", "kind": "mounts"}), &Limits::default())
-        .unwrap_err();
+    let e = dcr::kinds::accept(
+        json!({"preset": "paper", "kind": "mounts"}),
+        &Limits::default(),
+    )
+    .unwrap_err();
     assert_eq!(e.violations[0].pointer, "/mounts_design");
     assert_eq!(
         e.violations[0].rule,
@@ -733,5 +768,8 @@ fn every_bad_design_is_named_with_its_field_and_rule() {
         &Limits::default(),
     )
     .unwrap_err();
-    assert_eq!(e.violations[0].rule, Some(dcr::input::Rule::MountsHoldBlock));
+    assert_eq!(
+        e.violations[0].rule,
+        Some(dcr::input::Rule::MountsHoldBlock)
+    );
 }

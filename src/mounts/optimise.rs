@@ -129,11 +129,7 @@ pub fn optimise_mounts(
         })
         .collect();
     let bounds = Bounds {
-        lower: space
-            .variables
-            .iter()
-            .map(|_| 0.0)
-            .collect(),
+        lower: space.variables.iter().map(|_| 0.0).collect(),
         upper: space
             .variables
             .iter()

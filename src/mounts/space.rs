@@ -126,10 +126,7 @@ pub fn stiffness_damping(mounts: &[Mount]) -> (Matrix6<f64>, Matrix6<f64>) {
 }
 
 /// The displacement of each mount point for a COG displacement x: u_i = δ + θ × r_i.
-pub fn mount_displacements(
-    mounts: &[Mount],
-    x: &nalgebra::Vector6<f64>,
-) -> Vec<Vector3<f64>> {
+pub fn mount_displacements(mounts: &[Mount], x: &nalgebra::Vector6<f64>) -> Vec<Vector3<f64>> {
     mounts
         .iter()
         .map(|m| point_transform(&m.position) * x)

@@ -268,7 +268,10 @@ impl<'a> Evaluator<'a> {
                 .frequency_windows
                 .as_ref()
                 .map(|(_, x)| frequency_windows(&modes, x));
-            v.order_margin = t.order_margin.as_ref().map(|(_, x)| order_margin(&modes, x));
+            v.order_margin = t
+                .order_margin
+                .as_ref()
+                .map(|(_, x)| order_margin(&modes, x));
             v.match_frequencies = t
                 .match_frequencies
                 .as_ref()

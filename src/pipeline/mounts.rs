@@ -2,8 +2,8 @@
 //! of the shaking wrench with the counterweights at their `mass_kg`), the optimisation,
 //! and the usual vibration analyses on the optimised block.
 
-use super::analysis::{VibrationOutcome, analyse};
 use super::RunError;
+use super::analysis::{VibrationOutcome, analyse};
 use crate::balancing::Control;
 use crate::domain::{Job, MountDesign, SpeedProfile};
 use crate::mechanism::Decomposition;

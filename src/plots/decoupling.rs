@@ -5,17 +5,18 @@
 
 use super::PlotError;
 use super::chart::{self, FONT};
-use crate::report::mounts::DesignReport;
 use crate::report::ResultDocument;
+use crate::report::mounts::DesignReport;
 use plotters::prelude::*;
 
 const DOFS: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
 
 /// The two designs' tables, or why the result has none.
 fn designs(data: &ResultDocument) -> Result<[(&'static str, &DesignReport); 2], PlotError> {
-    let m = data.mounts.as_ref().ok_or_else(|| {
-        PlotError::Missing("the result has no mount design (kind mounts)".into())
-    })?;
+    let m = data
+        .mounts
+        .as_ref()
+        .ok_or_else(|| PlotError::Missing("the result has no mount design (kind mounts)".into()))?;
     if m.initial.modes.is_empty() && m.optimized.modes.is_empty() {
         return Err(PlotError::Missing(
             "the result has no modes of either design to tabulate".into(),
@@ -37,56 +38,60 @@ pub fn shade(pct: f64) -> RGBColor {
 
 pub fn decoupling(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
     let both = designs(data)?;
-    chart::document(size, "Mode decoupling: kinetic energy per DOF (%)", |area| {
-        let panels = area.split_evenly((1, 2));
-        for (panel, (name, design)) in panels.iter().zip(both) {
-            let (w, h) = panel.dim_in_pixel();
-            let (w, h) = (f64::from(w), f64::from(h));
-            let left = 110.0;
-            let top = 50.0;
-            let cell_w = ((w - left - 20.0) / 6.0).max(10.0);
-            let cell_h = ((h - top - 20.0) / 6.0).max(10.0);
-            let px = |v: f64| v.round() as i32;
-            panel.draw(&Text::new(
-                format!("{name} design"),
-                (px(left), 15),
-                (FONT, 15).into_font(),
-            ))?;
-            for (j, dof) in DOFS.iter().enumerate() {
+    chart::document(
+        size,
+        "Mode decoupling: kinetic energy per DOF (%)",
+        |area| {
+            let panels = area.split_evenly((1, 2));
+            for (panel, (name, design)) in panels.iter().zip(both) {
+                let (w, h) = panel.dim_in_pixel();
+                let (w, h) = (f64::from(w), f64::from(h));
+                let left = 110.0;
+                let top = 50.0;
+                let cell_w = ((w - left - 20.0) / 6.0).max(10.0);
+                let cell_h = ((h - top - 20.0) / 6.0).max(10.0);
+                let px = |v: f64| v.round() as i32;
                 panel.draw(&Text::new(
-                    dof.to_string(),
-                    (px(left + cell_w * (j as f64 + 0.4)), px(top - 18.0)),
-                    (FONT, 13).into_font(),
+                    format!("{name} design"),
+                    (px(left), 15),
+                    (FONT, 15).into_font(),
                 ))?;
-            }
-            for (r, mode) in design.modes.iter().enumerate() {
-                let y0 = top + cell_h * r as f64;
-                panel.draw(&Text::new(
-                    format!("{} · {} Hz", mode.number, chart::tick(mode.frequency_hz)),
-                    (4, px(y0 + 0.4 * cell_h)),
-                    (FONT, 12).into_font(),
-                ))?;
-                for (j, &pct) in mode.energy_pct.iter().enumerate() {
-                    let x0 = left + cell_w * j as f64;
-                    panel.draw(&Rectangle::new(
-                        [(px(x0), px(y0)), (px(x0 + cell_w), px(y0 + cell_h))],
-                        shade(pct).filled(),
-                    ))?;
-                    panel.draw(&Rectangle::new(
-                        [(px(x0), px(y0)), (px(x0 + cell_w), px(y0 + cell_h))],
-                        chart::GRID.stroke_width(1),
-                    ))?;
-                    let color = if pct > 55.0 { WHITE } else { BLACK };
+                for (j, dof) in DOFS.iter().enumerate() {
                     panel.draw(&Text::new(
-                        format!("{pct:.1}"),
-                        (px(x0 + 0.25 * cell_w), px(y0 + 0.4 * cell_h)),
-                        (FONT, 12).into_font().color(&color),
+                        dof.to_string(),
+                        (px(left + cell_w * (j as f64 + 0.4)), px(top - 18.0)),
+                        (FONT, 13).into_font(),
                     ))?;
                 }
+                for (r, mode) in design.modes.iter().enumerate() {
+                    let y0 = top + cell_h * r as f64;
+                    panel.draw(&Text::new(
+                        format!("{} · {} Hz", mode.number, chart::tick(mode.frequency_hz)),
+                        (4, px(y0 + 0.4 * cell_h)),
+                        (FONT, 12).into_font(),
+                    ))?;
+                    for (j, &pct) in mode.energy_pct.iter().enumerate() {
+                        let x0 = left + cell_w * j as f64;
+                        panel.draw(&Rectangle::new(
+                            [(px(x0), px(y0)), (px(x0 + cell_w), px(y0 + cell_h))],
+                            shade(pct).filled(),
+                        ))?;
+                        panel.draw(&Rectangle::new(
+                            [(px(x0), px(y0)), (px(x0 + cell_w), px(y0 + cell_h))],
+                            chart::GRID.stroke_width(1),
+                        ))?;
+                        let color = if pct > 55.0 { WHITE } else { BLACK };
+                        panel.draw(&Text::new(
+                            format!("{pct:.1}"),
+                            (px(x0 + 0.25 * cell_w), px(y0 + 0.4 * cell_h)),
+                            (FONT, 12).into_font().color(&color),
+                        ))?;
+                    }
+                }
             }
-        }
-        Ok(())
-    })
+            Ok(())
+        },
+    )
 }
 
 #[cfg(test)]

@@ -18,7 +18,10 @@ pub fn parse_pointer(pointer: &str) -> Option<MountField> {
     if parts.next().is_some() || (index.len() > 1 && index.starts_with('0')) {
         return None;
     }
-    let mount = index.parse().ok().filter(|_| index.bytes().all(|b| b.is_ascii_digit()))?;
+    let mount = index
+        .parse()
+        .ok()
+        .filter(|_| index.bytes().all(|b| b.is_ascii_digit()))?;
     let quantity = MountQuantity::ALL
         .into_iter()
         .find(|q| field_name(*q) == name)?;
@@ -386,7 +389,11 @@ fn check_budget(ck: &mut Checker, d: &MountsDesignDto, limits: &Limits) -> Solve
     if !SEED.contains(d.seed as f64) {
         ck.fail(
             format!("{at}/seed"),
-            format!("{} (exact in every JSON client), got {}", SEED.rule(), d.seed),
+            format!(
+                "{} (exact in every JSON client), got {}",
+                SEED.rule(),
+                d.seed
+            ),
         );
     }
     SolverBudget {
@@ -416,7 +423,11 @@ fn check_terms(ck: &mut Checker, doc: &JobDocument, o: &DesignObjectiveDto) -> D
             .map(|(i, t)| {
                 let tat = format!("{at}/decoupling/targets/{i}");
                 let dof = ck.choice(&format!("{tat}/dof"), &t.dof, "dof", &Dof::ALL, Dof::X);
-                ck.within(&format!("{tat}/min_energy_pct"), t.min_energy_pct, &ENERGY_PCT);
+                ck.within(
+                    &format!("{tat}/min_energy_pct"),
+                    t.min_energy_pct,
+                    &ENERGY_PCT,
+                );
                 DecouplingTarget {
                     dof,
                     min_energy_pct: t.min_energy_pct,
@@ -424,7 +435,10 @@ fn check_terms(ck: &mut Checker, doc: &JobDocument, o: &DesignObjectiveDto) -> D
             })
             .collect::<Vec<_>>();
         if targets.is_empty() || targets.len() > 6 {
-            ck.fail(format!("{at}/decoupling/targets"), "must hold 1..=6 targets");
+            ck.fail(
+                format!("{at}/decoupling/targets"),
+                "must hold 1..=6 targets",
+            );
         }
         terms.decoupling = Some((w, targets));
     }
@@ -524,10 +538,7 @@ fn check_terms(ck: &mut Checker, doc: &JobDocument, o: &DesignObjectiveDto) -> D
             w,
             OrderMargin {
                 orders: m.orders.clone(),
-                speed_range: (
-                    rpm_to_rad_s(m.rpm_range[0]),
-                    rpm_to_rad_s(m.rpm_range[1]),
-                ),
+                speed_range: (rpm_to_rad_s(m.rpm_range[0]), rpm_to_rad_s(m.rpm_range[1])),
                 margin: m.margin_pct / 100.0,
             },
         ));
@@ -547,7 +558,11 @@ fn check_terms(ck: &mut Checker, doc: &JobDocument, o: &DesignObjectiveDto) -> D
     }
     if let Some(m) = &o.match_frequencies {
         let w = weight(ck, "match", m.weight);
-        let ok = ck.within_all(&format!("{at}/match/frequencies_hz"), &m.frequencies_hz, &FREQUENCY_HZ);
+        let ok = ck.within_all(
+            &format!("{at}/match/frequencies_hz"),
+            &m.frequencies_hz,
+            &FREQUENCY_HZ,
+        );
         if ok && m.frequencies_hz.windows(2).any(|p| p[1] < p[0]) {
             ck.cross(
                 Rule::Ascending,
@@ -559,7 +574,11 @@ fn check_terms(ck: &mut Checker, doc: &JobDocument, o: &DesignObjectiveDto) -> D
     }
     if let Some(s) = &o.static_deflection {
         let w = weight(ck, "static_deflection", s.weight);
-        ck.within(&format!("{at}/static_deflection/max_mm"), s.max_mm, &LENGTH_MM);
+        ck.within(
+            &format!("{at}/static_deflection/max_mm"),
+            s.max_mm,
+            &LENGTH_MM,
+        );
         ck.within_all(
             &format!("{at}/static_deflection/gravity_m_s2"),
             &s.gravity_m_s2,
