@@ -21,6 +21,16 @@ rules=(
     mounts_hold_block         # the mounts' stiffness leaves no rigid-body mode: a property of all mounts
     counterweights_required   # kind balance needs a counterweight: an if/then, which generated
                               # clients cannot model (openapi-python-client drops the typed model)
+    mounts_design_required    # kind mounts needs mounts_design: the same if/then
+    design_pointer            # a pointer's mount index exists: across the document
+    design_range              # a variable's bounds within its field's range: the range depends on the pointer
+    duplicate_pointer         # a field is set once: across array items
+    tie_to_self               # a tie is not its variable's own pointer: two fields
+    tie_cycle                 # ties do not lead back to their variable: across array items
+    tie_units                 # a tie joins fields of one unit: two pointers
+    terms_required            # the objective has at least one term: optional fields together
+    window_target             # a window names exactly one of dof and mode: two optional fields
+    ascending                 # measured frequencies ascend: across array items
 )
 # And one rule of state, not of any document: an Idempotency-Key answers for the body it
 # first came with, and the same key with another body is 422 (IETF idempotency-key draft).
