@@ -3,9 +3,11 @@
 //! unless the paper's symbol is the name) and in the OpenAPI document; no layer matches
 //! on their names as strings.
 
+pub mod design;
 pub mod job;
 pub mod model;
 
+pub use design::*;
 pub use job::*;
 pub use model::*;
 
@@ -59,10 +61,17 @@ pub enum JobKind {
     Analyze,
     /// Trace the force–moment front of the counterweight designs.
     Tradeoff,
+    /// Design or identify the mounts (`mounts_design`), then analyse the optimised block.
+    Mounts,
 }
 
 impl JobKind {
-    pub const ALL: [JobKind; 3] = [JobKind::Balance, JobKind::Analyze, JobKind::Tradeoff];
+    pub const ALL: [JobKind; 4] = [
+        JobKind::Balance,
+        JobKind::Analyze,
+        JobKind::Tradeoff,
+        JobKind::Mounts,
+    ];
 
     /// The wire name (`balance`, …), as stored and filtered on.
     pub fn as_str(self) -> &'static str {
@@ -70,6 +79,7 @@ impl JobKind {
             JobKind::Balance => "balance",
             JobKind::Analyze => "analyze",
             JobKind::Tradeoff => "tradeoff",
+            JobKind::Mounts => "mounts",
         }
     }
 

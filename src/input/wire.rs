@@ -44,6 +44,10 @@ pub struct JobDocument {
     /// `kind: "tradeoff"`: the force–moment front (ignored by the other kinds).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tradeoff: Option<TradeoffDto>,
+    /// The design variables and objective of a `mounts` job.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub mounts_design: Option<super::design::MountsDesignDto>,
 }
 
 /// `tradeoff`: which front to trace.

@@ -5,6 +5,7 @@
 
 mod analyze;
 mod balance;
+mod mounts;
 mod tradeoff;
 
 use crate::domain::{ErrorCode, JobKind, Limits};
@@ -31,6 +32,7 @@ pub fn handler(kind: JobKind) -> &'static dyn JobHandler {
         JobKind::Balance => &balance::Balance,
         JobKind::Analyze => &analyze::Analyze,
         JobKind::Tradeoff => &tradeoff::Tradeoff,
+        JobKind::Mounts => &mounts::Mounts,
     }
 }
 

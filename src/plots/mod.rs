@@ -14,10 +14,12 @@
 //! | `spectrum` | their amplitude spectra (Fig. 10) | Hz, mm/s |
 //! | `campbell` | orders vs speed against f_n, safe bands | rpm, Hz |
 //! | `tradeoff` | the force–moment front, unbalanced, 0.5/0.5 optimum, knee | ratios to unbalanced |
+//! | `decoupling` | kinetic energy per mode and DOF, initial and optimised mounts | mode, DOF (%) |
 
 pub mod campbell;
 pub mod chart;
 pub mod convergence;
+pub mod decoupling;
 pub mod frf;
 pub mod modes;
 pub mod traces;
@@ -53,10 +55,11 @@ pub enum PlotName {
     Spectrum,
     Campbell,
     Tradeoff,
+    Decoupling,
 }
 
 impl PlotName {
-    pub const ALL: [PlotName; 10] = [
+    pub const ALL: [PlotName; 11] = [
         PlotName::Forces,
         PlotName::Moments,
         PlotName::Convergence,
@@ -67,6 +70,7 @@ impl PlotName {
         PlotName::Spectrum,
         PlotName::Campbell,
         PlotName::Tradeoff,
+        PlotName::Decoupling,
     ];
 
     pub fn as_str(self) -> &'static str {
@@ -81,6 +85,7 @@ impl PlotName {
             PlotName::Spectrum => "spectrum",
             PlotName::Campbell => "campbell",
             PlotName::Tradeoff => "tradeoff",
+            PlotName::Decoupling => "decoupling",
         }
     }
 
@@ -100,6 +105,7 @@ impl PlotName {
             PlotName::Spectrum => "Velocity amplitude spectra",
             PlotName::Campbell => "Campbell diagram",
             PlotName::Tradeoff => "Force–moment front",
+            PlotName::Decoupling => "Mount design: mode decoupling",
         }
     }
 
@@ -113,6 +119,7 @@ impl PlotName {
             PlotName::Modes => (1050, 720),
             PlotName::Convergence | PlotName::Participation | PlotName::Campbell => (900, 560),
             PlotName::Tradeoff => (900, 700),
+            PlotName::Decoupling => (1100, 460),
         }
     }
 
@@ -130,6 +137,7 @@ impl PlotName {
             PlotName::Spectrum => traces::check_spectrum(data),
             PlotName::Campbell => campbell::check(data),
             PlotName::Tradeoff => tradeoff::check(data),
+            PlotName::Decoupling => decoupling::check(data),
         }
     }
 }
@@ -197,6 +205,7 @@ pub fn render(
         PlotName::Spectrum => traces::spectrum(data, size),
         PlotName::Campbell => campbell::campbell(data, size),
         PlotName::Tradeoff => tradeoff::front(data, size),
+        PlotName::Decoupling => decoupling::decoupling(data, size),
     }
 }
 

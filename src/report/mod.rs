@@ -9,6 +9,7 @@
 
 pub mod balance;
 pub mod decimate;
+pub mod mounts;
 pub mod trade;
 pub mod tradeoff;
 pub mod vibration;
@@ -17,6 +18,7 @@ pub mod wrench;
 pub use balance::{
     BalanceSection, Comparison, CounterweightBounds, ObjectiveReport, SolverSection,
 };
+pub use mounts::MountsSection;
 pub use vibration::*;
 pub use wrench::{Components, RmsRow, Traces, rms_table};
 
@@ -130,6 +132,11 @@ pub struct ResultDocument {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(nullable = false)]
     pub tradeoff: Option<tradeoff::TradeoffSection>,
+    /// `kind: "mounts"`: the design variables, the objective and both designs; the
+    /// vibration sections beside it are those of the optimised design.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub mounts: Option<MountsSection>,
 }
 
 impl ResultDocument {
@@ -178,6 +185,7 @@ impl ResultDocument {
             verification: None,
             trade: None,
             tradeoff: None,
+            mounts: None,
         }
     }
 
@@ -198,6 +206,7 @@ impl ResultDocument {
             verification: None,
             trade: None,
             tradeoff: None,
+            mounts: None,
         }
     }
 

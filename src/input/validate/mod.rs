@@ -4,13 +4,14 @@
 
 pub mod analysis;
 mod balance;
+pub mod design;
 mod engine;
 mod mechanism;
 
 use super::error::{Checker, Rule, ValidationError};
 use super::wire::JobDocument;
 pub use crate::domain::Limits;
-use crate::domain::{BalanceSettings, Job, JobKind, TradeoffSettings};
+use crate::domain::{BalanceSettings, Job, JobKind, MountDesign, TradeoffSettings};
 
 /// Every section of a document in SI. A kind takes the sections it runs on.
 #[derive(Debug, Clone, PartialEq)]
@@ -20,6 +21,8 @@ pub struct Validated {
     pub balance: BalanceSettings,
     /// `tradeoff` (defaults when absent).
     pub tradeoff: TradeoffSettings,
+    /// `mounts_design`, when the document has one.
+    pub mounts: Option<MountDesign>,
 }
 
 /// Checks every section of `doc` against the document's rules and the server's `limits`.
@@ -82,6 +85,7 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
     }
     let balance = balance::check_balance(&mut ck, &doc.balance, limits);
     let tradeoff = balance::check_tradeoff(&mut ck, doc.tradeoff.as_ref());
+    let mounts = design::check_design(&mut ck, doc, limits);
     if ck.is_clean()
         && analysis.needs_block()
         && let Err(e) = engine::check_block(&block)
@@ -102,5 +106,6 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
         },
         balance,
         tradeoff,
+        mounts,
     })
 }
