@@ -19,6 +19,8 @@ rules=(
     steady_window             # steady_window_s <= the response profile's duration: a sum of fields
     mass_matrix               # the inertia tensor is positive definite: a property of six fields
     mounts_hold_block         # the mounts' stiffness leaves no rigid-body mode: a property of all mounts
+    result_size_cap           # the estimated result <= the server's cap: points, FRF grid, compare together
+    memory_budget             # the estimated memory <= the server's budget: samples times counterweights and more
     counterweights_required   # kind balance needs a counterweight: an if/then, which generated
                               # clients cannot model (openapi-python-client drops the typed model)
 )

@@ -5,6 +5,11 @@ use std::io::Write;
 fn main() {
     let cli = Cli::parse();
     if let Command::Serve(config) = cli.command {
+        // A setting the service cannot run with is a usage error, as clap's own are.
+        if let Err(e) = config.check() {
+            eprintln!("error: {e}");
+            std::process::exit(2);
+        }
         dcr::service::telemetry::init(cli.log_json, "info");
         let runtime = tokio::runtime::Runtime::new().expect("the async runtime starts");
         if let Err(e) = runtime.block_on(dcr::service::server::serve(*config)) {

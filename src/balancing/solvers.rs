@@ -341,6 +341,7 @@ impl<P: SolverPoint, I: State<Param = P, Float = f64>> Observe<I> for Watcher {
 /// Why a [`Stoppable`] run ended early, as argmin's `SolverExit` reason.
 const CANCELLED: &str = "cancelled";
 const NO_IMPROVEMENT: &str = "no improvement";
+const OUT_OF_EVALUATIONS: &str = "evaluation budget used up";
 
 /// The swarm's convergence test: no relative improvement of the best value by
 /// `tolerance` for [`STALL_ITERS`] iterations (off with `tolerance: 0`).
@@ -368,6 +369,9 @@ struct Stoppable<S> {
     inner: S,
     cancel: Arc<AtomicBool>,
     stall: Option<StallTest>,
+    /// Evaluations so far (over every phase) and the budget.
+    evaluations: Arc<AtomicU64>,
+    max_evaluations: u64,
 }
 
 impl<O, I: State<Float = f64>, S: argmin::core::Solver<O, I>> argmin::core::Solver<O, I>
@@ -388,6 +392,11 @@ impl<O, I: State<Float = f64>, S: argmin::core::Solver<O, I>> argmin::core::Solv
     fn terminate(&mut self, state: &I) -> TerminationStatus {
         if self.cancel.load(Ordering::Relaxed) {
             return TerminationStatus::Terminated(TerminationReason::SolverExit(CANCELLED.into()));
+        }
+        if self.evaluations.load(Ordering::Relaxed) >= self.max_evaluations {
+            return TerminationStatus::Terminated(TerminationReason::SolverExit(
+                OUT_OF_EVALUATIONS.into(),
+            ));
         }
         // Iteration 0 is the state after `init`, before any iteration has been observed.
         if let Some(test) = &mut self.stall
@@ -410,6 +419,9 @@ fn termination(reason: Option<&TerminationReason>) -> Result<Termination, SolveE
         Some(TerminationReason::SolverExit(why)) if why == CANCELLED => Err(SolveError::Cancelled),
         Some(TerminationReason::SolverExit(why)) if why == NO_IMPROVEMENT => {
             Ok(Termination::NoImprovement)
+        }
+        Some(TerminationReason::SolverExit(why)) if why == OUT_OF_EVALUATIONS => {
+            Ok(Termination::MaxEvaluations)
         }
         other => Err(SolveError::Solver(format!(
             "unexpected termination: {}",
@@ -457,12 +469,19 @@ pub fn solve(
             objective: start_value,
         }],
     }));
+    // What progress reports as `max_iters`: every iteration the run may take, the swarm's
+    // polish included, so that the iteration never passes it.
+    let planned = match solver {
+        Solver::ParticleSwarm if budget.polish => budget.max_iters + DEFAULT_POLISH_ITERS,
+        _ => budget.max_iters,
+    };
     let run = Phase {
         objective,
         tracker: &tracker,
         control,
         evaluations: &evaluations,
         budget,
+        planned,
     };
     let (termination, restarts, polish_iterations) = if free.is_empty() {
         (Termination::AllFixed, 0, 0)
@@ -508,6 +527,8 @@ struct Phase<'a> {
     control: &'a Control,
     evaluations: &'a Arc<AtomicU64>,
     budget: &'a SolverBudget,
+    /// Iterations the whole run may take.
+    planned: u64,
 }
 
 impl Phase<'_> {
@@ -525,7 +546,7 @@ impl Phase<'_> {
             control: self.control.clone(),
             mapping: mapping.clone(),
             evaluations: self.evaluations.clone(),
-            max_iters: self.budget.max_iters,
+            max_iters: self.planned,
         }
     }
 
@@ -534,6 +555,8 @@ impl Phase<'_> {
             inner,
             cancel: self.control.cancel.clone(),
             stall,
+            evaluations: self.evaluations.clone(),
+            max_evaluations: self.budget.max_evaluations,
         }
     }
 

@@ -21,6 +21,13 @@ pub struct Limits {
     pub max_counterweights: usize,
     /// FRF grid points.
     pub max_frequency_points: usize,
+    /// Objective evaluations of one optimisation (a job's default budget, and its cap).
+    pub max_evaluations: u64,
+    /// Estimated size of a job's result document (bytes).
+    pub max_result_bytes: u64,
+    /// Memory the running jobs of one node may take together (bytes, estimated): a job
+    /// whose estimate exceeds it alone is refused.
+    pub memory_budget_bytes: u64,
 }
 
 /// Counterweights a job may have (solvers keep masses in fixed buffers of this size).
@@ -35,6 +42,9 @@ impl Default for Limits {
             max_points: 100_000,
             max_counterweights: MAX_COUNTERWEIGHTS,
             max_frequency_points: 100_000,
+            max_evaluations: 100_000_000,
+            max_result_bytes: 64 << 20,
+            memory_budget_bytes: 4096 << 20,
         }
     }
 }
@@ -100,6 +110,8 @@ pub struct SolverBudget {
     pub seed: u64,
     /// Polish a particle swarm's best point with Nelder–Mead.
     pub polish: bool,
+    /// Objective evaluations after which the optimisation stops with what it has.
+    pub max_evaluations: u64,
 }
 
 pub const DEFAULT_NELDER_MEAD_ITERS: u64 = 2_000;

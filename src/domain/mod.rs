@@ -127,6 +127,8 @@ pub enum Termination {
     MaxIters,
     /// Every variable is fixed (min = max): there was nothing to optimise.
     AllFixed,
+    /// The evaluation budget (`max_evaluations`) was used up.
+    MaxEvaluations,
 }
 
 /// Where the verification's time integration starts (paper §3.3).

@@ -49,6 +49,12 @@ pub enum Rule {
     CounterweightsRequired,
     /// A value stays finite once converted to SI units.
     SiOverflow,
+    /// The result document, estimated from the fields that size it, stays within the
+    /// server's result cap.
+    ResultSizeCap,
+    /// The run's memory, estimated from the fields that size it, fits the server's memory
+    /// budget.
+    MemoryBudget,
 }
 
 impl fmt::Display for Violation {

@@ -243,6 +243,9 @@ pub mod integers {
     pub fn max_iters() -> RefOr<Schema> {
         int(1, Limits::default().max_iters as usize)
     }
+    pub fn max_evaluations() -> RefOr<Schema> {
+        int(1, Limits::default().max_evaluations as usize)
+    }
     pub fn swarm_size() -> RefOr<Schema> {
         int(2, Limits::default().max_swarm)
     }

@@ -396,6 +396,12 @@ pub struct BalanceDto {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(schema_with = crate::input::ranges::integers::swarm_size)]
     pub swarm_size: Option<usize>,
+    /// Objective evaluations each optimisation may spend (absent: the server's cap,
+    /// `--max-evaluations`); it stops there with the best point found
+    /// (`termination: max_evaluations`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(schema_with = crate::input::ranges::integers::max_evaluations)]
+    pub max_evaluations: Option<u64>,
     #[serde(default)]
     #[schema(schema_with = crate::input::ranges::seed)]
     pub seed: u64,
@@ -418,6 +424,7 @@ impl Default for BalanceDto {
             max_iters: None,
             tolerance: None,
             swarm_size: None,
+            max_evaluations: None,
             seed: 0,
             polish: true,
         }

@@ -5,6 +5,7 @@
 
 mod analyze;
 mod balance;
+pub mod estimate;
 
 use crate::domain::{ErrorCode, JobKind, Limits};
 use crate::input::{self, JobDocument, Validated, ValidationError};
@@ -22,6 +23,21 @@ pub trait JobHandler: Sync {
     /// Runs the job: progress through `control`, and stops with [`Failure::Cancelled`]
     /// once `control` is cancelled.
     fn run(&self, job: &AcceptedJob, control: &Control) -> Result<ResultDocument, Failure>;
+
+    /// The result document's size (bytes), estimated from the validated job.
+    fn estimated_result_bytes(&self, job: &AcceptedJob) -> u64 {
+        estimate::result_bytes(job)
+    }
+
+    /// The run's peak memory (bytes), estimated from the validated job.
+    fn estimated_memory_bytes(&self, job: &AcceptedJob) -> u64 {
+        estimate::memory_bytes(job)
+    }
+
+    /// Objective evaluations of the run, at most.
+    fn estimated_evaluations(&self, job: &AcceptedJob) -> u64 {
+        estimate::evaluations(job)
+    }
 }
 
 /// The registry: the handler of each kind.
@@ -49,6 +65,24 @@ impl AcceptedJob {
     pub fn run(&self, control: &Control) -> Result<ResultDocument, Failure> {
         handler(self.kind()).run(self, control)
     }
+
+    /// What it will cost, as its kind estimates it.
+    pub fn cost(&self) -> Cost {
+        let h = handler(self.kind());
+        Cost {
+            result_bytes: h.estimated_result_bytes(self),
+            memory_bytes: h.estimated_memory_bytes(self),
+            evaluations: h.estimated_evaluations(self),
+        }
+    }
+}
+
+/// A job's estimated cost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Cost {
+    pub result_bytes: u64,
+    pub memory_bytes: u64,
+    pub evaluations: u64,
 }
 
 /// Why a run ended without a result.
@@ -86,7 +120,59 @@ pub fn accept(value: Value, limits: &Limits) -> Result<AcceptedJob, ValidationEr
         validated,
     };
     handler(job.kind()).check(&job)?;
+    check_cost(&job, limits)?;
     Ok(job)
+}
+
+/// Refuses a job whose estimated result or memory exceeds the server's caps, naming the
+/// fields that drive the estimate.
+fn check_cost(job: &AcceptedJob, limits: &Limits) -> Result<(), ValidationError> {
+    use crate::input::{Rule, Violation};
+    let cost = job.cost();
+    let j = &job.validated.job;
+    let mut drivers: Vec<&str> = vec!["/max_points"];
+    if let Some(frf) = &j.analysis.frf {
+        drivers.push("/analysis/frf/points");
+        if frf.full_matrix {
+            drivers.push("/analysis/frf/full_matrix");
+        }
+    }
+    if j.analysis.response.is_some() {
+        drivers.push("/analysis/response/profile");
+    }
+    if job.validated.balance.compare {
+        drivers.push("/balance/compare");
+    }
+    let mut violations = Vec::new();
+    if cost.result_bytes > limits.max_result_bytes {
+        violations.push(Violation {
+            pointer: drivers[0].into(),
+            message: format!(
+                "the result document would be about {} MB, over the server's cap of {} MB;                  it grows with {}",
+                cost.result_bytes >> 20,
+                limits.max_result_bytes >> 20,
+                drivers.join(", ")
+            ),
+            rule: Some(Rule::ResultSizeCap),
+        });
+    }
+    if cost.memory_bytes > limits.memory_budget_bytes {
+        violations.push(Violation {
+            pointer: "/sample_rate_hz".into(),
+            message: format!(
+                "the run would need about {} MB of memory, over the server's budget of {} MB;                  it grows with /sample_rate_hz, the profiles' durations, /counterweights and {}",
+                cost.memory_bytes >> 20,
+                limits.memory_budget_bytes >> 20,
+                drivers.join(", ")
+            ),
+            rule: Some(Rule::MemoryBudget),
+        });
+    }
+    if violations.is_empty() {
+        Ok(())
+    } else {
+        Err(ValidationError { violations })
+    }
 }
 
 /// Whether a stored document is canonical (stored by this version: it names no preset).

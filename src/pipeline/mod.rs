@@ -5,6 +5,7 @@
 pub mod analysis;
 pub mod balance;
 
+pub use crate::balancing::solvers::DEFAULT_POLISH_ITERS;
 pub use crate::balancing::{Control, Progress};
 pub use analysis::{CaseResponse, ResponseOutcome, VibrationOutcome, analyse, crank_bearing};
 pub use balance::{Optimisation, optimise};

@@ -2,6 +2,7 @@
 //! Nothing here knows what a job computes: workers run any kind through
 //! [`crate::kinds`].
 
+pub mod bounded;
 pub mod model;
 pub mod postgres;
 mod row;
@@ -10,4 +11,4 @@ pub mod store;
 pub mod worker;
 
 pub use model::*;
-pub use store::{Counts, JobStore, Release, Signal, StoreError, StoreResult};
+pub use store::{Counts, JobStore, Release, Signal, StoreError, StoreResult, StoredResult};

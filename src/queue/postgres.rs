@@ -64,15 +64,20 @@ impl PgStore {
     /// Connects to `url` (`postgres://…`; a schema can be chosen with
     /// `?options=-c search_path=NAME`), runs the migrations and starts listening.
     pub async fn connect(url: &str) -> StoreResult<PgStore> {
+        PgStore::connect_with(url, Duration::from_secs(10)).await
+    }
+
+    /// [`PgStore::connect`], waiting at most `acquire_timeout` for a pooled connection.
+    pub async fn connect_with(url: &str, acquire_timeout: Duration) -> StoreResult<PgStore> {
         let options = PgConnectOptions::from_str(url)?;
         let pool = PgPoolOptions::new()
             .max_connections(10)
-            .acquire_timeout(Duration::from_secs(10))
+            .acquire_timeout(acquire_timeout)
             .connect_with(options.clone())
             .await?;
         let relaxed = PgPoolOptions::new()
             .max_connections(6)
-            .acquire_timeout(Duration::from_secs(10))
+            .acquire_timeout(acquire_timeout)
             .connect_with(options.options([("synchronous_commit", "off")]))
             .await?;
         sqlx::migrate!("migrations/postgres").run(&pool).await?;
@@ -287,20 +292,39 @@ impl JobStore for PgStore {
         page(rows, q.limit)
     }
 
-    async fn claim(&self, worker: &str, lease_ms: i64) -> StoreResult<Option<Claim>> {
+    async fn claim_within(
+        &self,
+        worker: &str,
+        lease_ms: i64,
+        max_running_per_tenant: i64,
+    ) -> StoreResult<Option<Claim>> {
         let now = now_ms();
-        let row = sqlx::query_as::<_, ClaimRow>(
-            "UPDATE jobs SET status = 'running', attempt = attempt + 1, lease_owner = $1,
+        let claim_sql = "UPDATE jobs SET status = 'running', attempt = attempt + 1, lease_owner = $1,
                     lease_expires_at = $2, started_at = COALESCE(started_at, $3), updated_at = $3
-             WHERE id = (SELECT id FROM jobs WHERE status = 'queued' ORDER BY created_at, id
-                         LIMIT 1 FOR UPDATE SKIP LOCKED)
-             RETURNING id, attempt, document",
-        )
-        .bind(worker)
-        .bind(now + lease_ms)
-        .bind(now)
-        .fetch_optional(&self.relaxed)
-        .await?;
+             WHERE id = (SELECT q.id FROM jobs q WHERE q.status = 'queued'
+                           AND ($4 <= 0 OR (SELECT COUNT(*) FROM jobs r
+                                            WHERE r.status = 'running' AND r.tenant = q.tenant) < $4)
+                         ORDER BY q.created_at, q.id LIMIT 1 FOR UPDATE SKIP LOCKED)
+             RETURNING id, attempt, document";
+        let query = sqlx::query_as::<_, ClaimRow>(claim_sql)
+            .bind(worker)
+            .bind(now + lease_ms)
+            .bind(now)
+            .bind(max_running_per_tenant);
+        let row = if max_running_per_tenant > 0 {
+            // Claims with a per-tenant cap take a transaction-scoped advisory lock, so two
+            // nodes never both count a tenant's running jobs below the cap and overshoot it.
+            let mut tx = self.relaxed.begin().await?;
+            sqlx::query("SELECT pg_advisory_xact_lock(hashtext($1))")
+                .bind(format!("{}:claim", self.channel))
+                .execute(&mut *tx)
+                .await?;
+            let row = query.fetch_optional(&mut *tx).await?;
+            tx.commit().await?;
+            row
+        } else {
+            query.fetch_optional(&self.relaxed).await?
+        };
         let claim = row.map(Claim::from);
         if let Some(c) = &claim {
             self.notify(

@@ -6,7 +6,7 @@ use super::model::*;
 use super::row::{
     ClaimRow, JobRow, KeyedRow, lease_expired_error, now_ms, page, record_columns, to_json,
 };
-use super::store::{Counts, JobStore, Page, Release, StoreError, StoreResult};
+use super::store::{Counts, JobStore, Page, Release, StoreError, StoreResult, StoredResult};
 use async_trait::async_trait;
 use sqlx::Row;
 use sqlx::sqlite::{
@@ -26,16 +26,23 @@ fn pack_result(json: &str) -> StoreResult<Vec<u8>> {
         .map_err(|e| StoreError::Corrupt(format!("compressing the result: {e}")))
 }
 
-/// A stored result back to JSON text: zstd frames, or plain text written before
-/// results were compressed.
-fn unpack_result(bytes: Vec<u8>) -> StoreResult<String> {
-    let text = if bytes.starts_with(&ZSTD_MAGIC) {
-        zstd::decode_all(bytes.as_slice())
-            .map_err(|e| StoreError::Corrupt(format!("stored result: {e}")))?
+/// A stored result as it is: zstd frames, or plain text written before results were
+/// compressed.
+fn stored(bytes: Vec<u8>) -> StoreResult<StoredResult> {
+    if bytes.starts_with(&ZSTD_MAGIC) {
+        Ok(StoredResult::Zstd(bytes))
     } else {
-        bytes
-    };
-    String::from_utf8(text).map_err(|e| StoreError::Corrupt(format!("stored result: {e}")))
+        String::from_utf8(bytes)
+            .map(StoredResult::Text)
+            .map_err(|e| StoreError::Corrupt(format!("stored result: {e}")))
+    }
+}
+
+/// A stored result back to JSON text (for tests; the service decompresses on the
+/// blocking pool).
+#[cfg(test)]
+fn unpack_result(bytes: Vec<u8>) -> StoreResult<String> {
+    stored(bytes)?.into_text()
 }
 
 pub struct SqliteStore {
@@ -46,6 +53,11 @@ impl SqliteStore {
     /// Opens (creating if needed) the database at `url` (`sqlite://path` or
     /// `sqlite::memory:`) and runs the migrations.
     pub async fn connect(url: &str) -> StoreResult<SqliteStore> {
+        SqliteStore::connect_with(url, Duration::from_secs(30)).await
+    }
+
+    /// [`SqliteStore::connect`], waiting at most `acquire_timeout` for a pooled connection.
+    pub async fn connect_with(url: &str, acquire_timeout: Duration) -> StoreResult<SqliteStore> {
         let options = SqliteConnectOptions::from_str(url)?
             .create_if_missing(true)
             .journal_mode(SqliteJournalMode::Wal)
@@ -56,6 +68,7 @@ impl SqliteStore {
         let pool = SqlitePoolOptions::new()
             .max_connections(max)
             .test_before_acquire(false)
+            .acquire_timeout(acquire_timeout)
             .connect_with(options)
             .await?;
         sqlx::migrate!("migrations/sqlite").run(&pool).await?;
@@ -166,6 +179,13 @@ impl JobStore for SqliteStore {
     }
 
     async fn result(&self, tenant: &str, id: &str) -> StoreResult<Option<String>> {
+        match self.stored_result(tenant, id).await? {
+            Some(s) => s.text().await.map(Some),
+            None => Ok(None),
+        }
+    }
+
+    async fn stored_result(&self, tenant: &str, id: &str) -> StoreResult<Option<StoredResult>> {
         let row = sqlx::query(
             "SELECT result FROM jobs WHERE id = ? AND tenant = ? AND status = 'succeeded'",
         )
@@ -174,7 +194,7 @@ impl JobStore for SqliteStore {
         .fetch_optional(&self.pool)
         .await?;
         let stored: Option<Vec<u8>> = row.map(|r| r.try_get("result")).transpose()?.flatten();
-        stored.map(unpack_result).transpose()
+        stored.map(self::stored).transpose()
     }
 
     async fn document(&self, tenant: &str, id: &str) -> StoreResult<Option<String>> {
@@ -208,18 +228,28 @@ impl JobStore for SqliteStore {
         page(rows, q.limit)
     }
 
-    async fn claim(&self, worker: &str, lease_ms: i64) -> StoreResult<Option<Claim>> {
+    async fn claim_within(
+        &self,
+        worker: &str,
+        lease_ms: i64,
+        max_running_per_tenant: i64,
+    ) -> StoreResult<Option<Claim>> {
         let now = now_ms();
+        // One statement: the per-tenant count and the claim are atomic under the write lock.
         let row = sqlx::query_as::<_, ClaimRow>(
             "UPDATE jobs SET status = 'running', attempt = attempt + 1, lease_owner = ?1,
                     lease_expires_at = ?2, started_at = COALESCE(started_at, ?3), updated_at = ?3
-             WHERE id = (SELECT id FROM jobs WHERE status = 'queued' ORDER BY created_at, id LIMIT 1)
+             WHERE id = (SELECT q.id FROM jobs q WHERE q.status = 'queued'
+                           AND (?4 <= 0 OR (SELECT COUNT(*) FROM jobs r
+                                            WHERE r.status = 'running' AND r.tenant = q.tenant) < ?4)
+                         ORDER BY q.created_at, q.id LIMIT 1)
                AND status = 'queued'
              RETURNING id, attempt, document",
         )
         .bind(worker)
         .bind(now + lease_ms)
         .bind(now)
+        .bind(max_running_per_tenant)
         .fetch_optional(&self.pool)
         .await?;
         Ok(row.map(Claim::from))

@@ -13,6 +13,34 @@ pub enum StoreError {
     Migrate(#[from] sqlx::migrate::MigrateError),
     #[error("stored data is corrupt: {0}")]
     Corrupt(String),
+    #[error("the database did not answer within {0:?}")]
+    TimedOut(std::time::Duration),
+}
+
+impl StoreError {
+    /// Whether the database could not be reached (or did not answer in time), as opposed
+    /// to a query that failed: the caller should retry later, not report a bug.
+    pub fn is_unavailable(&self) -> bool {
+        match self {
+            StoreError::TimedOut(_) => true,
+            StoreError::Database(e) => match e {
+                sqlx::Error::PoolTimedOut
+                | sqlx::Error::PoolClosed
+                | sqlx::Error::Io(_)
+                | sqlx::Error::Tls(_)
+                | sqlx::Error::WorkerCrashed => true,
+                // SQLSTATE class 08 (connection exception), 57P01–57P03 (the server is
+                // shutting down, restarting, or not yet accepting connections), 53300
+                // (too many connections).
+                sqlx::Error::Database(db) => db.code().is_some_and(|c| {
+                    c.starts_with("08") || matches!(&*c, "57P01" | "57P02" | "57P03" | "53300")
+                }),
+                sqlx::Error::Protocol(_) => true,
+                _ => false,
+            },
+            _ => false,
+        }
+    }
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;
@@ -55,6 +83,12 @@ pub trait JobStore: Send + Sync + 'static {
     /// The result document of a succeeded job.
     async fn result(&self, tenant: &str, id: &str) -> StoreResult<Option<String>>;
 
+    /// The result document as stored: a backend that keeps it compressed hands over the
+    /// compressed bytes, for a client that accepts them as they are.
+    async fn stored_result(&self, tenant: &str, id: &str) -> StoreResult<Option<StoredResult>> {
+        Ok(self.result(tenant, id).await?.map(StoredResult::Text))
+    }
+
     /// The job document a job runs from (canonical for jobs accepted by this version).
     async fn document(&self, tenant: &str, id: &str) -> StoreResult<Option<String>>;
 
@@ -62,7 +96,18 @@ pub trait JobStore: Send + Sync + 'static {
     async fn list(&self, query: &ListQuery) -> StoreResult<Page>;
 
     /// Claims the oldest queued job: running, attempt + 1, leased to `worker` for `lease_ms`.
-    async fn claim(&self, worker: &str, lease_ms: i64) -> StoreResult<Option<Claim>>;
+    async fn claim(&self, worker: &str, lease_ms: i64) -> StoreResult<Option<Claim>> {
+        self.claim_within(worker, lease_ms, 0).await
+    }
+
+    /// [`JobStore::claim`], passing over the jobs of a tenant that already has
+    /// `max_running_per_tenant` jobs running (on any node); 0: no cap.
+    async fn claim_within(
+        &self,
+        worker: &str,
+        lease_ms: i64,
+        max_running_per_tenant: i64,
+    ) -> StoreResult<Option<Claim>>;
 
     /// Extends the lease of (id, attempt); tells whether a cancel was requested.
     async fn heartbeat(&self, id: &str, attempt: i64, lease_ms: i64) -> StoreResult<Heartbeat>;
@@ -108,6 +153,39 @@ pub trait JobStore: Send + Sync + 'static {
     /// them (PostgreSQL's LISTEN/NOTIFY). Without it, nodes rely on polling alone.
     fn signals(&self) -> Option<broadcast::Receiver<Signal>> {
         None
+    }
+}
+
+/// A result document as a backend keeps it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StoredResult {
+    Text(String),
+    /// One zstd frame of the JSON text.
+    Zstd(Vec<u8>),
+}
+
+impl StoredResult {
+    /// The JSON text; decompressing is CPU work: call it on the blocking pool.
+    pub fn into_text(self) -> StoreResult<String> {
+        match self {
+            StoredResult::Text(t) => Ok(t),
+            StoredResult::Zstd(bytes) => {
+                let text = zstd::decode_all(bytes.as_slice())
+                    .map_err(|e| StoreError::Corrupt(format!("stored result: {e}")))?;
+                String::from_utf8(text)
+                    .map_err(|e| StoreError::Corrupt(format!("stored result: {e}")))
+            }
+        }
+    }
+
+    /// [`StoredResult::into_text`] on the blocking pool.
+    pub async fn text(self) -> StoreResult<String> {
+        match self {
+            StoredResult::Text(t) => Ok(t),
+            packed => tokio::task::spawn_blocking(move || packed.into_text())
+                .await
+                .map_err(|e| StoreError::Corrupt(format!("decompressing the result: {e}")))?,
+        }
     }
 }
 

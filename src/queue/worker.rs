@@ -7,10 +7,10 @@ use crate::domain::{ErrorCode, Limits};
 use crate::kinds::Failure;
 use crate::pipeline::{Control, Progress};
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use tokio::sync::{Notify, broadcast, watch};
+use tokio::sync::{Notify, Semaphore, broadcast, watch};
 use tracing::Instrument;
 
 /// A change to a job, published in-process for long-polls and event streams.
@@ -37,6 +37,8 @@ pub struct WorkerConfig {
     pub node: String,
     /// Finished jobs older than this are pruned with their results; None keeps them.
     pub retention: Option<Duration>,
+    /// Jobs one tenant may have running at once over every node; 0: no cap.
+    pub max_running_per_tenant: i64,
 }
 
 /// What the workers share with the HTTP side.
@@ -51,10 +53,35 @@ pub struct Runtime {
     pub config: WorkerConfig,
     /// Finished jobs on this node and their total run time (s), for metrics.
     pub durations: Mutex<(u64, f64)>,
+    /// Worker loops running now: one that ended (a panic included) is no longer counted.
+    alive: AtomicUsize,
+    /// The node's memory budget (MB) and what running jobs hold of it.
+    memory: Arc<Semaphore>,
+    memory_mb: u32,
+    /// Rung when a job gives its memory back.
+    memory_freed: Notify,
+}
+
+/// Counts a worker loop as alive from its spawn until its task ends, a panic included.
+struct AliveGuard(Arc<Runtime>);
+
+impl AliveGuard {
+    fn new(runtime: Arc<Runtime>) -> AliveGuard {
+        runtime.alive.fetch_add(1, Ordering::SeqCst);
+        AliveGuard(runtime)
+    }
+}
+
+impl Drop for AliveGuard {
+    fn drop(&mut self) {
+        self.0.alive.fetch_sub(1, Ordering::SeqCst);
+    }
 }
 
 impl Runtime {
     pub fn new(store: Arc<dyn JobStore>, config: WorkerConfig) -> Arc<Runtime> {
+        let memory_mb =
+            (config.limits.memory_budget_bytes >> 20).clamp(1, u32::MAX as u64 >> 4) as u32;
         Arc::new(Runtime {
             store,
             events: broadcast::channel(1024).0,
@@ -63,6 +90,10 @@ impl Runtime {
             shutdown: watch::channel(false).0,
             config,
             durations: Mutex::new((0, 0.0)),
+            alive: AtomicUsize::new(0),
+            memory: Arc::new(Semaphore::new(memory_mb as usize)),
+            memory_mb,
+            memory_freed: Notify::new(),
         })
     }
 
@@ -82,6 +113,11 @@ impl Runtime {
         }
     }
 
+    /// Worker loops alive on this node (readiness needs at least one).
+    pub fn workers_alive(&self) -> usize {
+        self.alive.load(Ordering::SeqCst)
+    }
+
     pub fn is_shutting_down(&self) -> bool {
         *self.shutdown.borrow()
     }
@@ -92,7 +128,11 @@ impl Runtime {
             .map(|n| {
                 let rt = self.clone();
                 let name = format!("{}-w{n}", rt.config.node);
-                tokio::spawn(async move { rt.worker_loop(name).await })
+                let alive = AliveGuard::new(rt.clone());
+                tokio::spawn(async move {
+                    let _alive = alive;
+                    rt.worker_loop(name).await
+                })
             })
             .collect();
         let rt = self.clone();
@@ -172,12 +212,24 @@ impl Runtime {
         while !self.is_shutting_down() {
             match self
                 .store
-                .claim(&name, self.config.lease.as_millis() as i64)
+                .claim_within(
+                    &name,
+                    self.config.lease.as_millis() as i64,
+                    self.config.max_running_per_tenant,
+                )
                 .await
             {
                 Ok(Some(claim)) => {
                     let span = tracing::info_span!("job", id = %claim.id, attempt = claim.attempt, worker = %name);
-                    let next = self.run_claim(claim).instrument(span).await;
+                    let Some(next) = self.run_claim(claim).instrument(span).await else {
+                        // It did not fit the memory left: wait until a job frees some.
+                        tokio::select! {
+                            _ = self.memory_freed.notified() => {}
+                            _ = tokio::time::sleep(self.config.poll * 2) => {}
+                            _ = shutdown.changed() => {}
+                        }
+                        continue;
+                    };
                     if let Some(previous) = storing.take() {
                         let _ = previous.await;
                     }
@@ -189,6 +241,10 @@ impl Runtime {
                         _ = tokio::time::sleep(self.config.poll) => {}
                         _ = shutdown.changed() => {}
                     }
+                }
+                Err(e) if e.is_unavailable() => {
+                    tracing::warn!(error = %e, "claim failed: the job store is unavailable");
+                    tokio::time::sleep(self.config.poll).await;
                 }
                 Err(e) => {
                     tracing::error!(error = %e, "claim failed");
@@ -203,20 +259,60 @@ impl Runtime {
 
     /// Runs one claimed job. A successful result is stored by the returned task, which
     /// the caller awaits before it stores the next; every other outcome is recorded here.
-    async fn run_claim(self: &Arc<Self>, claim: Claim) -> Option<tokio::task::JoinHandle<()>> {
-        let store = &self.store;
+    /// None: the job's memory estimate did not fit what the running jobs leave of the
+    /// budget, and it went back to the queue without costing an attempt.
+    async fn run_claim(
+        self: &Arc<Self>,
+        claim: Claim,
+    ) -> Option<Option<tokio::task::JoinHandle<()>>> {
         let (id, attempt) = (claim.id.clone(), claim.attempt);
-        let started = Instant::now();
-        tracing::info!("job started");
         let job = match crate::kinds::load(&claim.document, &self.config.limits) {
             Ok(job) => job,
             Err(e) => {
                 // Validated when accepted; only a lowered limit can get here. Not retried.
                 self.finish_failed(&id, attempt, ErrorCode::Invalid, &e.to_string())
                     .await;
-                return None;
+                return Some(None);
             }
         };
+        // Refused at submit when it exceeds the whole budget; a lowered budget runs it alone.
+        let need = job
+            .cost()
+            .memory_bytes
+            .div_ceil(1 << 20)
+            .clamp(1, u64::from(self.memory_mb)) as u32;
+        let Ok(permit) = self.memory.clone().try_acquire_many_owned(need) else {
+            tracing::info!(
+                memory_mb = need,
+                "the job does not fit the memory budget now; back to the queue"
+            );
+            if let Ok(true) = self.store.release(&id, attempt, Release::Refunded).await {
+                self.publish(&id, Status::Queued, JobProgress::at(Phase::Queued));
+            }
+            return None;
+        };
+        let this = self.clone();
+        let storing = self.run_loaded(claim, job).await;
+        Some(Some(tokio::spawn(async move {
+            if let Some(task) = storing {
+                let _ = task.await;
+            }
+            drop(permit);
+            this.memory_freed.notify_waiters();
+            // Hand the freed pages back to the system (glibc keeps them otherwise).
+            let _ = tokio::task::spawn_blocking(return_freed_memory).await;
+        })))
+    }
+
+    async fn run_loaded(
+        self: &Arc<Self>,
+        claim: Claim,
+        job: crate::kinds::AcceptedJob,
+    ) -> Option<tokio::task::JoinHandle<()>> {
+        let store = &self.store;
+        let (id, attempt) = (claim.id.clone(), claim.attempt);
+        let started = Instant::now();
+        tracing::info!("job started");
         let cancel = Arc::new(AtomicBool::new(false));
         self.running
             .lock()
@@ -392,6 +488,17 @@ impl Runtime {
             Ok(false) => tracing::warn!("failure discarded: the attempt was fenced out"),
             Err(e) => tracing::error!(error = %e, "recording the failure failed"),
         }
+    }
+}
+
+/// Returns the allocator's free pages to the system: glibc's malloc keeps what a job freed
+/// in its arenas, so a node's resident memory would stay at its largest job's peak.
+fn return_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only walks the allocator's own free lists; it has no
+    // preconditions and is safe to call from any thread at any time.
+    unsafe {
+        libc::malloc_trim(0);
     }
 }
 

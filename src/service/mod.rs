@@ -3,5 +3,6 @@
 
 pub mod config;
 pub mod http;
+pub mod listen;
 pub mod server;
 pub mod telemetry;

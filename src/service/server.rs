@@ -3,15 +3,18 @@
 //! HTTP stops → exit).
 
 use crate::queue::JobStore;
+use crate::queue::bounded::Bounded;
 use crate::queue::postgres::PgStore;
 use crate::queue::sqlite::SqliteStore;
 use crate::queue::worker::{Runtime, WorkerConfig};
 use crate::service::config::ServeConfig;
 use crate::service::http::{AppState, app, metrics::Metrics};
+use crate::service::listen;
 use anyhow::Context;
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use std::time::Duration;
 use tokio::sync::oneshot;
 
 /// A started service.
@@ -23,7 +26,7 @@ pub struct Running {
     workers: Vec<tokio::task::JoinHandle<()>>,
 }
 
-async fn open_store(url: &str) -> anyhow::Result<Arc<dyn JobStore>> {
+async fn open_store(url: &str, timeout: Duration) -> anyhow::Result<Arc<dyn JobStore>> {
     if let Some(path) = url.strip_prefix("sqlite://") {
         let path = path.split('?').next().unwrap_or(path);
         if let Some(dir) = std::path::Path::new(path)
@@ -40,11 +43,10 @@ async fn open_store(url: &str) -> anyhow::Result<Arc<dyn JobStore>> {
                 .with_context(|| format!("opening {url}"))?,
         ))
     } else if url.starts_with("postgres://") || url.starts_with("postgresql://") {
-        Ok(Arc::new(
-            PgStore::connect(url)
-                .await
-                .with_context(|| format!("opening {}", redact(url)))?,
-        ))
+        let store = PgStore::connect_with(url, timeout)
+            .await
+            .with_context(|| format!("opening {}", redact(url)))?;
+        Ok(Arc::new(Bounded::new(Arc::new(store), timeout)))
     } else {
         anyhow::bail!(
             "unsupported database URL '{}': use sqlite://PATH or postgres://USER@HOST/DB",
@@ -70,7 +72,9 @@ fn redact(url: &str) -> String {
 /// Opens the store, starts the workers and binds the listener (`--bind`, port 0 for any).
 pub async fn start(config: ServeConfig) -> anyhow::Result<Running> {
     config.check().map_err(anyhow::Error::msg)?;
-    let store = open_store(&config.database).await?;
+    let descriptors =
+        listen::raise_descriptor_limit(config.max_connections).map_err(anyhow::Error::msg)?;
+    let store = open_store(&config.database, config.db_acquire_timeout()).await?;
     let tokens = config.tokens().map_err(anyhow::Error::msg)?;
     let node = config
         .node
@@ -87,6 +91,7 @@ pub async fn start(config: ServeConfig) -> anyhow::Result<Running> {
         limits: config.limits(),
         node: node.clone(),
         retention: config.retention(),
+        max_running_per_tenant: config.max_running_per_tenant,
     };
     let runtime = Runtime::new(store, worker_config);
     // Jobs left running by a crashed predecessor go back to the queue once their lease
@@ -106,14 +111,20 @@ pub async fn start(config: ServeConfig) -> anyhow::Result<Running> {
     let addr = listener.local_addr()?;
     let (stop_http, stopped) = oneshot::channel::<()>();
     let router = app(state.clone());
-    let http = tokio::spawn(async move {
-        axum::serve(listener, router)
-            .with_graceful_shutdown(async move {
-                let _ = stopped.await;
-            })
-            .await
-    });
-    tracing::info!(%addr, node, workers = state.runtime.config.workers, "dcr serving");
+    let limits = listen::Limits {
+        max_connections: config.max_connections,
+        header_read_timeout: config.header_read_timeout(),
+        write_timeout: ServeConfig::secs(config.write_timeout_s),
+    };
+    let http = tokio::spawn(listen::serve(listener, router, limits, stopped));
+    tracing::info!(
+        %addr,
+        node,
+        workers = state.runtime.config.workers,
+        max_connections = config.max_connections,
+        open_file_limit = descriptors,
+        "dcr serving"
+    );
     Ok(Running {
         addr,
         state,

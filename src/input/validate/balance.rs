@@ -41,6 +41,16 @@ pub(super) fn check_balance(ck: &mut Checker, b: &BalanceDto, limits: &Limits) -
             ),
         );
     }
+    let max_evaluations = b.max_evaluations.unwrap_or(limits.max_evaluations);
+    if max_evaluations == 0 || max_evaluations > limits.max_evaluations {
+        ck.fail(
+            "/balance/max_evaluations",
+            format!(
+                "must be in 1..={} (the evaluation cap), got {max_evaluations}",
+                limits.max_evaluations
+            ),
+        );
+    }
     let tolerance = b.tolerance.unwrap_or(DEFAULT_TOLERANCE);
     ck.within("/balance/tolerance", tolerance, &TOLERANCE);
     let swarm_size = b.swarm_size.unwrap_or(DEFAULT_SWARM_SIZE);
@@ -79,6 +89,7 @@ pub(super) fn check_balance(ck: &mut Checker, b: &BalanceDto, limits: &Limits) -
             swarm_size,
             seed: b.seed,
             polish: b.polish,
+            max_evaluations,
         },
     }
 }

@@ -65,13 +65,22 @@ pub enum ApiError {
     MethodNotAllowed,
     #[error("the service is shutting down")]
     Unavailable,
+    #[error("the job store is unavailable; retry later")]
+    StoreUnavailable,
+    #[error("no worker is running on this node")]
+    NoWorkers,
     #[error("internal error")]
     Internal(String),
 }
 
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
-        ApiError::Internal(e.to_string())
+        if e.is_unavailable() {
+            tracing::warn!(error = %e, "the job store is unavailable");
+            ApiError::StoreUnavailable
+        } else {
+            ApiError::Internal(e.to_string())
+        }
     }
 }
 
@@ -136,6 +145,16 @@ impl ApiError {
                 StatusCode::SERVICE_UNAVAILABLE,
                 "unavailable",
                 "Service unavailable",
+            ),
+            ApiError::StoreUnavailable => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "store-unavailable",
+                "Job store unavailable",
+            ),
+            ApiError::NoWorkers => (
+                StatusCode::SERVICE_UNAVAILABLE,
+                "no-workers",
+                "No worker alive",
             ),
             ApiError::Internal(_) => (
                 StatusCode::INTERNAL_SERVER_ERROR,
@@ -213,7 +232,7 @@ impl IntoResponse for ApiError {
                     HeaderValue::from_static("Bearer realm=\"dcr\""),
                 );
             }
-            ApiError::Unavailable => {
+            ApiError::Unavailable | ApiError::StoreUnavailable | ApiError::NoWorkers => {
                 response
                     .headers_mut()
                     .insert(header::RETRY_AFTER, HeaderValue::from_static("5"));

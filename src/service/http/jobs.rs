@@ -3,7 +3,7 @@
 use super::error::{ApiError, FieldError, Problem};
 use super::{AppState, Tenant};
 use crate::domain::JobKind;
-use crate::queue::{Inserted, JobRecord, ListQuery, NewJob, Status};
+use crate::queue::{Inserted, JobRecord, ListQuery, NewJob, Status, StoredResult};
 use axum::Json;
 use axum::body::Bytes;
 use axum::extract::{Path, Query, State};
@@ -107,7 +107,7 @@ fn is_json(headers: &HeaderMap) -> bool {
         (status = 415, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid job document (every violation listed)", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Queue full; see Retry-After", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Shutting down", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Shutting down, or the job store is unavailable (`store-unavailable`); see Retry-After", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn submit(
@@ -239,6 +239,7 @@ async fn wait_for_change(
         (status = 400, description = "Bad parameter", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store is unavailable (`store-unavailable`); see Retry-After", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn get_job(
@@ -265,38 +266,81 @@ pub async fn get_job(
     Ok(Json(wait_for_change(&state, &tenant, record, wait).await?))
 }
 
-/// The result document of a succeeded job.
+/// The result document of a succeeded job. A client that accepts `zstd` gets the stored
+/// compressed bytes as they are (`Content-Encoding: zstd`); otherwise the document is
+/// compressed with `br` or `gzip` when accepted, and sent as is when not.
 #[utoipa::path(
     get, path = "/v1/jobs/{id}/result", tag = "jobs",
-    params(("id" = String, Path, description = "Job id")),
+    params(("id" = String, Path, description = "Job id"),
+        ("Accept-Encoding" = Option<String>, Header, description = "`zstd`, `br`, `gzip` (or none)")),
     responses(
         (status = 200, description = "The result document", body = crate::report::ResultDocument),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "Not finished, or finished without a result", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store is unavailable (`store-unavailable`); see Retry-After", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn get_result(
     State(state): State<AppState>,
     Tenant(tenant): Tenant,
     Path(id): Path<String>,
+    headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    Ok(json_text(stored_result(&state, &tenant, &id).await?))
+    let stored = packed_result(&state, &tenant, &id).await?;
+    if let StoredResult::Zstd(bytes) = stored {
+        if accepts_encoding(&headers, "zstd") {
+            let mut response = bytes.into_response();
+            let h = response.headers_mut();
+            h.insert(
+                header::CONTENT_TYPE,
+                HeaderValue::from_static("application/json"),
+            );
+            h.insert(header::CONTENT_ENCODING, HeaderValue::from_static("zstd"));
+            h.insert(header::VARY, HeaderValue::from_static("accept-encoding"));
+            return Ok(response);
+        }
+        return Ok(json_text(StoredResult::Zstd(bytes).text().await?));
+    }
+    Ok(json_text(stored.text().await?))
 }
 
-/// The stored result document of a succeeded job; 404 for an unknown job, 409 for any
-/// other state.
+/// Whether `Accept-Encoding` accepts `coding` (listed, or `*`, with a q-value above 0).
+fn accepts_encoding(headers: &HeaderMap, coding: &str) -> bool {
+    headers
+        .get_all(header::ACCEPT_ENCODING)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .any(|item| {
+            let mut parts = item.split(';');
+            let name = parts.next().unwrap_or("").trim();
+            let q = parts
+                .find_map(|p| p.trim().strip_prefix("q="))
+                .map_or(1.0, |q| q.trim().parse::<f64>().unwrap_or(0.0));
+            (name.eq_ignore_ascii_case(coding) || name == "*") && q > 0.0
+        })
+}
+
+/// The stored result document of a succeeded job as text (decompressed on the blocking
+/// pool); 404 for an unknown job, 409 for any other state.
 pub(super) async fn stored_result(
     state: &AppState,
     tenant: &str,
     id: &str,
 ) -> Result<String, ApiError> {
+    Ok(packed_result(state, tenant, id).await?.text().await?)
+}
+
+/// The result document as the store keeps it; 404 for an unknown job, 409 for any other
+/// state.
+async fn packed_result(state: &AppState, tenant: &str, id: &str) -> Result<StoredResult, ApiError> {
     let record = load(state, tenant, id).await?;
     match record.status {
         Status::Succeeded => state
             .runtime
             .store
-            .result(tenant, id)
+            .stored_result(tenant, id)
             .await?
             .ok_or_else(|| ApiError::Internal(format!("succeeded job {id} has no result"))),
         Status::Failed => Err(ApiError::Conflict(format!(
@@ -322,6 +366,7 @@ pub(super) async fn stored_result(
         (status = 200, description = "The canonical job document", body = crate::input::JobDocument),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store is unavailable (`store-unavailable`); see Retry-After", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn get_document(
@@ -394,7 +439,7 @@ fn json_body(headers: &HeaderMap, body: &Bytes) -> Result<serde_json::Value, Api
         return Err(ApiError::UnsupportedMediaType);
     }
     let text = std::str::from_utf8(body).map_err(|e| ApiError::MalformedJson(e.to_string()))?;
-    serde_json::from_str(text).map_err(|e| ApiError::MalformedJson(e.to_string()))
+    crate::input::merge::parse_unique(text).map_err(|e| ApiError::MalformedJson(e.to_string()))
 }
 
 /// Cancel a job: a queued job never runs; a running one stops at its next iteration.
@@ -406,6 +451,7 @@ fn json_body(headers: &HeaderMap, body: &Bytes) -> Result<serde_json::Value, Api
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "Already finished", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store is unavailable (`store-unavailable`); see Retry-After", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn cancel(
@@ -443,6 +489,7 @@ pub async fn cancel(
         (status = 200, description = "A page of jobs", body = JobList),
         (status = 400, description = "Bad parameter", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store is unavailable (`store-unavailable`); see Retry-After", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn list(
@@ -514,6 +561,7 @@ pub async fn list(
         (status = 200, description = "Server-sent events: `event: progress` while running, `event: status` for any other state (the last event is final); each `data:` line is the job record (`JobRecord`) as JSON", content_type = "text/event-stream", body = String),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The job store is unavailable (`store-unavailable`); see Retry-After", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn events(

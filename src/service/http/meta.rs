@@ -47,27 +47,49 @@ pub async fn healthz() -> Json<Health> {
     Json(Health { status: "ok" })
 }
 
-/// Readiness: the database answers and the node is not shutting down.
+/// How long readiness waits for the database: a store that does not answer within it is
+/// unreachable as far as a load balancer is concerned.
+const READINESS_STORE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// Readiness: the node is not shutting down, at least one of its workers is alive, and
+/// the database answers within a second.
 #[utoipa::path(get, path = "/readyz", tag = "operations",
     responses(
         (status = 200, description = "Ready", body = Health),
-        (status = 503, description = "Not ready", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Not ready: shutting down, no worker alive, or the job store unreachable", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiError> {
     if !state.ready.load(Ordering::SeqCst) {
         return Err(ApiError::Unavailable);
     }
-    state.runtime.store.counts().await.map_err(|e| {
-        tracing::error!(error = %e, "readiness: database unavailable");
-        ApiError::Unavailable
-    })?;
-    Ok(Json(Health { status: "ready" }))
+    if state.runtime.workers_alive() == 0 {
+        tracing::warn!("readiness: no worker is alive");
+        return Err(ApiError::NoWorkers);
+    }
+    match tokio::time::timeout(READINESS_STORE_TIMEOUT, state.runtime.store.counts()).await {
+        Ok(Ok(_)) => Ok(Json(Health { status: "ready" })),
+        Ok(Err(e)) => {
+            tracing::warn!(error = %e, "readiness: the job store failed");
+            Err(ApiError::StoreUnavailable)
+        }
+        Err(_) => {
+            tracing::warn!("readiness: the job store did not answer within 1 s");
+            Err(ApiError::StoreUnavailable)
+        }
+    }
 }
 
 /// Prometheus text exposition.
+/// With authentication on, any tenant's token is required: the counts cover every tenant.
 #[utoipa::path(get, path = "/metrics", tag = "operations",
-    responses((status = 200, description = "Metrics", content_type = "text/plain", body = String)))]
-pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
+    responses(
+        (status = 200, description = "Metrics", content_type = "text/plain", body = String),
+        (status = 401, description = "Missing or invalid token (authentication on)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn metrics(
+    State(state): State<AppState>,
+    _tenant: super::Tenant,
+) -> Result<Response, ApiError> {
     let counts = state.runtime.store.counts().await?;
     let by_status: Vec<(&str, i64)> = Status::ALL
         .iter()

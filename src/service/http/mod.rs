@@ -11,7 +11,7 @@ pub mod portal;
 
 use crate::domain::Limits;
 use crate::queue::worker::Runtime;
-use crate::service::config::ServeConfig;
+use crate::service::config::{Cors, ServeConfig};
 use axum::extract::{FromRequestParts, Request, State};
 use axum::http::request::Parts;
 use axum::http::{HeaderName, HeaderValue, Method, StatusCode, header};
@@ -23,10 +23,12 @@ use error::{ApiError, PROBLEM_JSON, problem_response};
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use tower_http::compression::CompressionLayer;
 use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
-use tower_http::trace::TraceLayer;
+use tower_http::set_header::SetResponseHeaderLayer;
+use tower_http::trace::{DefaultOnFailure, TraceLayer};
 
 /// What every handler can reach.
 #[derive(Clone)]
@@ -58,13 +60,20 @@ impl FromRequestParts<AppState> for Tenant {
             .headers
             .get(header::AUTHORIZATION)
             .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.strip_prefix("Bearer "))
-            .map(str::trim);
+            .and_then(bearer_token);
         token
             .and_then(|t| tokens.get(t))
             .map(|tenant| Tenant(tenant.clone()))
             .ok_or(ApiError::Unauthorized)
     }
+}
+
+/// The token of an `Authorization: Bearer TOKEN` value; the scheme is case-insensitive
+/// (RFC 9110 §11.1).
+fn bearer_token(value: &str) -> Option<&str> {
+    let (scheme, token) = value.trim_start().split_once(' ')?;
+    let token = token.trim();
+    (scheme.eq_ignore_ascii_case("bearer") && !token.is_empty()).then_some(token)
 }
 
 const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
@@ -129,7 +138,11 @@ pub fn app(state: AppState) -> Router {
     let api = Router::new()
         .route("/v1/jobs", post(jobs::submit).get(jobs::list))
         .route("/v1/jobs/{id}", get(jobs::get_job))
-        .route("/v1/jobs/{id}/result", get(jobs::get_result))
+        // Only here: compressing an event stream would hold its events back.
+        .route(
+            "/v1/jobs/{id}/result",
+            get(jobs::get_result).layer(CompressionLayer::new().gzip(true).br(true)),
+        )
         .route("/v1/jobs/{id}/document", get(jobs::get_document))
         .route("/v1/validate", post(jobs::validate))
         .route("/v1/jobs/{id}/events", get(jobs::events))
@@ -147,14 +160,14 @@ pub fn app(state: AppState) -> Router {
             state.clone(),
             count_requests,
         ));
-    let origins: Vec<HeaderValue> = state
-        .config
-        .cors_origins()
-        .iter()
-        .filter_map(|o| HeaderValue::from_str(o).ok())
-        .collect();
+    // Checked when the configuration was: an invalid list never gets here.
+    let allow_origin = match state.config.cors() {
+        Ok(Cors::Any) => AllowOrigin::any(),
+        Ok(Cors::List(origins)) => AllowOrigin::list(origins),
+        Err(_) => AllowOrigin::list(Vec::<HeaderValue>::new()),
+    };
     let cors = CorsLayer::new()
-        .allow_origin(AllowOrigin::list(origins))
+        .allow_origin(allow_origin)
         .allow_methods([Method::GET, Method::POST])
         .allow_headers([
             header::CONTENT_TYPE,
@@ -165,10 +178,17 @@ pub fn app(state: AppState) -> Router {
     let trace = TraceLayer::new_for_http().make_span_with(|req: &Request<Body>| {
         let id = req.headers().get(REQUEST_ID).and_then(|v| v.to_str().ok()).unwrap_or("-");
         tracing::info_span!("http", method = %req.method(), path = %req.uri().path(), request_id = %id)
-    });
+    })
+    // A 5xx is logged at warn: the 503s of a shutdown or a store outage are expected, and
+    // an internal error is logged at error where it happens, with its cause.
+    .on_failure(DefaultOnFailure::new().level(tracing::Level::WARN));
     api.layer(RequestBodyLimitLayer::new(state.config.max_body_bytes))
         .layer(middleware::from_fn(problem_for_plain_errors))
         .layer(cors)
+        .layer(SetResponseHeaderLayer::if_not_present(
+            header::X_CONTENT_TYPE_OPTIONS,
+            HeaderValue::from_static("nosniff"),
+        ))
         .layer(trace)
         .layer(PropagateRequestIdLayer::new(REQUEST_ID))
         .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
