@@ -46,7 +46,7 @@ fn out_of_range_settings_exit_2_with_one_line_naming_the_flag() {
         (&["--db-acquire-timeout-s", "1e9"], "--db-acquire-timeout-s"),
         (&["--workers", "0"], "--workers"),
         (
-            &["--max-running-per-tenant", "-1"],
+            &["--max-running-per-tenant=-1"],
             "--max-running-per-tenant",
         ),
     ];
@@ -416,7 +416,7 @@ async fn one_tenant_cannot_take_every_worker() {
     assert_eq!(done["status"], "succeeded", "{done}");
     // A's second job waited the whole time.
     assert_eq!(a.job(&a2).await["status"], "queued");
-    let running = a.list_all("?status=running").await.len();
+    let running = a.list_all("&status=running").await.len();
     println!("tenant A: {running} running of 2 submitted while B's job ran and finished");
     assert_eq!(running, 1);
     for id in [&a1, &a2] {
@@ -575,9 +575,9 @@ async fn running_jobs_share_a_memory_budget_and_give_memory_back() {
     let mut most_running = 0;
     let deadline = Instant::now() + Duration::from_secs(120);
     loop {
-        let running = s.list_all("?status=running").await.len();
+        let running = s.list_all("&status=running").await.len();
         most_running = most_running.max(running);
-        let done = s.list_all("?status=succeeded").await.len();
+        let done = s.list_all("&status=succeeded").await.len();
         if done == 2 {
             break;
         }
