@@ -64,7 +64,7 @@ class Proxy:
             return
         pair = {client: server, server: client}
         try:
-            while not stop.is_set():
+            while True:
                 if self.mode == "refuse":
                     break
                 ready, _, _ = select.select(list(pair), [], [], 0.1)

@@ -45,10 +45,7 @@ fn out_of_range_settings_exit_2_with_one_line_naming_the_flag() {
         (&["--header-read-timeout-s", "0"], "--header-read-timeout-s"),
         (&["--db-acquire-timeout-s", "1e9"], "--db-acquire-timeout-s"),
         (&["--workers", "0"], "--workers"),
-        (
-            &["--max-running-per-tenant=-1"],
-            "--max-running-per-tenant",
-        ),
+        (&["--max-running-per-tenant=-1"], "--max-running-per-tenant"),
     ];
     for (flags, flag) in cases {
         let out = Command::new(env!("CARGO_BIN_EXE_dcr"))

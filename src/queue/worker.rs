@@ -180,7 +180,7 @@ impl Runtime {
         match self.store.prune(cutoff, 1000).await {
             Ok(0) => {}
             Ok(n) => tracing::info!(pruned = n, "finished jobs past retention deleted"),
-            Err(e) => tracing::error!(error = %e, "pruning failed"),
+            Err(e) => store_failed(&e, "pruning failed"),
         }
     }
 
@@ -193,7 +193,7 @@ impl Runtime {
                     tracing::warn!(rescued = n, "expired leases returned to the queue");
                     self.wake.notify_waiters();
                 }
-                Err(e) => tracing::error!(error = %e, "lease sweep failed"),
+                Err(e) => store_failed(&e, "lease sweep failed"),
             }
             self.prune().await;
             tokio::select! {
@@ -353,7 +353,7 @@ impl Runtime {
                             lost = true;
                             cancel.store(true, Ordering::SeqCst);
                         }
-                        Err(e) => tracing::error!(error = %e, "heartbeat failed"),
+                        Err(e) => store_failed(&e, "heartbeat failed"),
                     }
                     if Instant::now() >= deadline && !timed_out {
                         timed_out = true;
@@ -407,9 +407,10 @@ impl Runtime {
                         Ok(false) => {
                             tracing::warn!("result discarded: the attempt was fenced out")
                         }
-                        Err(e) => {
-                            tracing::error!(error = %e, "storing the result failed; the lease will expire and the job rerun")
-                        }
+                        Err(e) => store_failed(
+                            &e,
+                            "storing the result failed; the lease will expire and the job rerun",
+                        ),
                     }
                 };
                 return Some(tokio::spawn(store_result.in_current_span()));
@@ -472,7 +473,7 @@ impl Runtime {
                     self.wake.notify_one();
                 }
                 Ok(false) => tracing::warn!("failure discarded: the attempt was fenced out"),
-                Err(e) => tracing::error!(error = %e, "returning the job to the queue failed"),
+                Err(e) => store_failed(&e, "returning the job to the queue failed"),
             }
             return;
         }
@@ -486,8 +487,18 @@ impl Runtime {
                 self.publish(id, Status::Failed, JobProgress::at(Phase::Failed));
             }
             Ok(false) => tracing::warn!("failure discarded: the attempt was fenced out"),
-            Err(e) => tracing::error!(error = %e, "recording the failure failed"),
+            Err(e) => store_failed(&e, "recording the failure failed"),
         }
+    }
+}
+
+/// A store operation that failed: at warn while the store is unreachable (an outage the
+/// leases and fencing ride out), at error otherwise.
+fn store_failed(e: &super::store::StoreError, what: &str) {
+    if e.is_unavailable() {
+        tracing::warn!(error = %e, "{what}: the job store is unavailable");
+    } else {
+        tracing::error!(error = %e, "{what}");
     }
 }
 
