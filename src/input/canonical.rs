@@ -18,6 +18,7 @@ pub fn canonical(doc: &JobDocument, validated: &Validated) -> JobDocument {
     out.balance.max_iters = Some(budget.max_iters);
     out.balance.tolerance = Some(budget.tolerance);
     out.balance.swarm_size = Some(budget.swarm_size);
+    out.balance.max_evaluations = Some(budget.max_evaluations);
     for (wire, domain) in out
         .counterweights
         .iter_mut()

@@ -24,6 +24,12 @@ pub struct MountsDesignDto {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(schema_with = crate::input::ranges::integers::swarm_size)]
     pub swarm_size: Option<usize>,
+    /// Objective evaluations each optimisation may spend (absent: the server's cap,
+    /// `--max-evaluations`); it stops there with the best point found
+    /// (`termination: max_evaluations`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(schema_with = crate::input::ranges::integers::max_evaluations)]
+    pub max_evaluations: Option<u64>,
     #[serde(default)]
     #[schema(schema_with = crate::input::ranges::seed)]
     pub seed: u64,
@@ -42,6 +48,7 @@ impl MountsDesignDto {
         self.max_iters = Some(budget.max_iters);
         self.swarm_size = Some(budget.swarm_size);
         self.tolerance = Some(budget.tolerance);
+        self.max_evaluations = Some(budget.max_evaluations);
         if let Some(t) = self.objective.transmitted_force.as_mut() {
             t.rpm.get_or_insert(cs_rpm);
         }

@@ -74,6 +74,12 @@ pub enum Rule {
     WindowTarget,
     /// Measured frequencies are in ascending order.
     Ascending,
+    /// The result document, estimated from the fields that size it, stays within the
+    /// server's result cap.
+    ResultSizeCap,
+    /// The run's memory, estimated from the fields that size it, fits the server's memory
+    /// budget.
+    MemoryBudget,
 }
 
 impl fmt::Display for Violation {

@@ -38,6 +38,13 @@ impl JobHandler for Mounts {
         Ok(())
     }
 
+    /// One optimisation over the design's variables (ties add none).
+    fn estimated_evaluations(&self, job: &AcceptedJob) -> u64 {
+        job.validated.mounts.as_ref().map_or(0, |d| {
+            super::estimate::solver_evaluations(d.solver, &d.budget, d.variables.len() as u64)
+        })
+    }
+
     fn run(&self, accepted: &AcceptedJob, control: &Control) -> Result<ResultDocument, Failure> {
         let job = &accepted.validated.job;
         let design = accepted

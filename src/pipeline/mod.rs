@@ -7,6 +7,7 @@ pub mod balance;
 pub mod mounts;
 pub mod tradeoff;
 
+pub use crate::balancing::solvers::DEFAULT_POLISH_ITERS;
 pub use crate::balancing::{Control, Progress};
 pub use analysis::{CaseResponse, ResponseOutcome, VibrationOutcome, analyse, crank_bearing};
 pub use balance::{Optimisation, optimise};

@@ -396,12 +396,23 @@ fn check_budget(ck: &mut Checker, d: &MountsDesignDto, limits: &Limits) -> Solve
             ),
         );
     }
+    let max_evaluations = d.max_evaluations.unwrap_or(limits.max_evaluations);
+    if max_evaluations == 0 || max_evaluations > limits.max_evaluations {
+        ck.fail(
+            format!("{at}/max_evaluations"),
+            format!(
+                "must be in 1..={} (the evaluation cap), got {max_evaluations}",
+                limits.max_evaluations
+            ),
+        );
+    }
     SolverBudget {
         max_iters,
         tolerance,
         swarm_size,
         seed: d.seed,
         polish: d.polish,
+        max_evaluations,
     }
 }
 
