@@ -246,6 +246,10 @@ pub fn relaxation_bound(
         let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
         let (_, min_lin) = set.minimise_linear(&ge);
         lower_bound = lower_bound.max(fe + min_lin - dot(&ge, &q));
+        // Closed to rounding: the relaxed minimum is known to 1e-12.
+        if best.0 - lower_bound <= 1e-12 * best.0.abs() {
+            break;
+        }
         let (s, _) = set.minimise_linear(&gs);
         let d: Vec<f64> = s.iter().zip(&q).map(|(a, b)| a - b).collect();
         if d.iter().all(|v| *v == 0.0) {

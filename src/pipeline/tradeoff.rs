@@ -223,8 +223,10 @@ fn placement_front(
         })?;
         Ok(polish(&o, &space, &x))
     };
-    let least_force_x = by_weights([1.0, 0.0])?;
-    let least_moment_x = by_weights([0.0, 1.0])?;
+    // Each end the best of its objective and, among those, of the other: a norm's large
+    // weight is an exact penalty, a tiny weight a tie-break.
+    let least_force_x = by_weights([PENALTY, 1.0])?;
+    let least_moment_x = by_weights([1e-6, 1.0])?;
     let f_lo = ratios(&least_force_x)[0];
     let f_hi = ratios(&least_moment_x)[0].max(f_lo);
     let n = settings.points;
