@@ -271,8 +271,7 @@ pub async fn get_job(
 /// compressed with `br` or `gzip` when accepted, and sent as is when not.
 #[utoipa::path(
     get, path = "/v1/jobs/{id}/result", tag = "jobs",
-    params(("id" = String, Path, description = "Job id"),
-        ("Accept-Encoding" = Option<String>, Header, description = "`zstd`, `br`, `gzip` (or none)")),
+    params(("id" = String, Path, description = "Job id")),
     responses(
         (status = 200, description = "The result document", body = crate::report::ResultDocument),
         (status = 401, description = "Missing or invalid token", body = Problem, content_type = "application/problem+json"),
