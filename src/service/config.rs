@@ -40,7 +40,7 @@ pub struct ServeConfig {
     /// FRF frequency points per job.
     #[arg(long, env = "DCR_MAX_FREQUENCY_POINTS", default_value_t = 100_000)]
     pub max_frequency_points: usize,
-    /// Objective evaluations per optimisation: a job's default `balance.max_evaluations`
+    /// Objective evaluations per optimisation: a job's default `max_evaluations`
     /// and its cap, so that what a job may cost is known when it is accepted.
     #[arg(long, env = "DCR_MAX_EVALUATIONS", default_value_t = 100_000_000)]
     pub max_evaluations: u64,
