@@ -104,16 +104,22 @@ pub struct TieDto {
 #[serde(deny_unknown_fields)]
 pub struct DesignObjectiveDto {
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub decoupling: Option<DecouplingDto>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub frequency_windows: Option<FrequencyWindowsDto>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub order_margin: Option<OrderMarginDto>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub transmitted_force: Option<TransmittedForceDto>,
     #[serde(default, rename = "match", skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub match_frequencies: Option<MatchDto>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub static_deflection: Option<StaticDeflectionDto>,
 }
 

@@ -43,6 +43,7 @@ pub struct JobDocument {
     pub max_points: usize,
     /// `kind: "tradeoff"`: the force–moment front (ignored by the other kinds).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
     pub tradeoff: Option<TradeoffDto>,
     /// The design variables and objective of a `mounts` job.
     #[serde(default, skip_serializing_if = "Option::is_none")]
