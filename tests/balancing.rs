@@ -1,4 +1,4 @@
-//! Balancing optimisation (SPEC §3): solvers against the certified optimum, the
+//! Balancing optimisation: solvers against the certified optimum, the
 //! certified optimum against independent checks, reproducibility, cancellation and
 //! degenerate inputs.
 

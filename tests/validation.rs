@@ -86,7 +86,7 @@ fn non_positive_lengths_and_masses_are_rejected_all_at_once() {
 
 #[test]
 fn the_papers_literal_geometry_is_not_a_crank_rocker() {
-    // The paper's 640.3 mm rocker with the coupler at its tip (SPEC §2 Decision).
+    // The paper's 640.3 mm rocker with the coupler at its tip (docs/decisions.md).
     let err = check(json!({"mechanism": {"rocker_joint_mm": 640.3}}));
     assert_violation(
         &err,

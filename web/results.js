@@ -1,4 +1,4 @@
-// The result document (SPEC §5) as tables, one section per part of the result, and the
+// The result document as tables, one section per part of the result, and the
 // job's plots. Built with textContent only: no markup from the server is ever parsed.
 
 import { ApiError, call, callJson, jobPath, token } from './api.js';

@@ -60,6 +60,22 @@ impl Modify for PresetDocument {
         let RefOr::T(Schema::Object(mut root)) = root else {
             unreachable!("partial_of only makes objects");
         };
+        // A section no preset has (the settings of a kind of its own, such as
+        // `mounts_design`) is given whole: nothing of it comes from the preset.
+        let original = match components.schemas.get(JobDocument::name().as_ref()) {
+            Some(RefOr::T(Schema::Object(o))) => o.properties.clone(),
+            _ => Default::default(),
+        };
+        for (key, schema) in root.properties.iter_mut() {
+            let in_a_preset = presets::NAMES.iter().any(|name| {
+                presets::preset(name)
+                    .and_then(|text| serde_json::from_str::<serde_json::Value>(text).ok())
+                    .is_some_and(|v| v.get(key.as_str()).is_some())
+            });
+            if !in_a_preset && let Some(whole) = original.get(key) {
+                *schema = whole.clone();
+            }
+        }
         root.properties.insert(
             "preset".into(),
             ObjectBuilder::new()
