@@ -108,19 +108,7 @@ pub fn optimise(
         control,
     )?;
     let certified = balancing::certified_optimum(&objective, &bounds, &initial);
-    let design = Design {
-        masses: solver.masses.clone(),
-        radii: job
-            .counterweights
-            .iter()
-            .map(|c| c.placement.radius)
-            .collect(),
-        angles: job
-            .counterweights
-            .iter()
-            .map(|c| c.placement.angle)
-            .collect(),
-    };
+    let design = super::tradeoff::fixed_design(job, &solver.masses);
     Ok(Optimisation {
         mode,
         unbalanced: objective.value(&vec![0.0; initial.len()]),

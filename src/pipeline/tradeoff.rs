@@ -79,7 +79,8 @@ fn report(control: &Control, done: usize, points: usize, best: f64, masses: &[f6
     }
 }
 
-fn fixed_design(job: &Job, masses: &[f64]) -> Design {
+/// The design of `masses` with every counterweight at its document placement.
+pub(crate) fn fixed_design(job: &Job, masses: &[f64]) -> Design {
     Design {
         masses: masses.to_vec(),
         radii: job

@@ -176,16 +176,7 @@ impl ResultDocument {
             profiles: Some(evals.map(ProfileInfo::of)),
             rms: Some(evals.map(|e| rms_table(&e.unbalanced(), &e.rms(coefficients)))),
             traces: Some(evals.map(|e| wrench::traces(e, coefficients, job.max_points))),
-            balance: None,
-            comparison: None,
-            modal: None,
-            frf: None,
-            critical_speeds: None,
-            response: None,
-            verification: None,
-            trade: None,
-            tradeoff: None,
-            mounts: None,
+            ..ResultDocument::empty(kind)
         }
     }
 
