@@ -10,7 +10,9 @@
 //! Lagrangian T̄ + λ·F̄ at a large λ, whatever the metric: a norm is an exact penalty, and
 //! the certified optimum resolves the kink of F̄ = 0 (full force balance) where the
 //! squares would need an infinite multiplier. F̄ at the Lagrangian's minimiser falls
-//! as λ grows, so λ is found by bisection; the two bracketing minimisers are combined
+//! as λ grows, so λ is found by a safeguarded regula falsi on log λ (each Lagrangian
+//! warm-started from the nearer end of the bracket, the bracket's upper end carried
+//! from the previous point); the two bracketing minimisers are combined
 //! (F̄ and T̄ are convex, so the combination with F̄ = ε has T̄ at most the combination of
 //! theirs). Weak duality certifies each point: for any λ ≥ 0,
 //!
@@ -75,7 +77,7 @@ pub enum FrontError {
 /// Certificate tolerance the points are held to (relative).
 pub const CERTIFIED_GAP: f64 = 1e-9;
 
-/// Bisection steps on log λ, and the bracket of the squared (`rms`) Lagrangian: beyond
+/// Steps of the multiplier search on log λ, and the bracket of the squared (`rms`) Lagrangian: beyond
 /// it a ratio changes by less than rounding.
 const BISECTION_STEPS: usize = 100;
 const SQUARED_RANGE: [f64; 2] = [1e-16, 1e18];
@@ -294,9 +296,13 @@ impl Tracer<'_> {
         if self.squared() { v.max(0.0).sqrt() } else { v }
     }
 
-    fn scalarise(&self, lambda: f64) -> Scalarised {
+    /// The Lagrangian's minimiser at λ. The bounded least squares (`rms`) starts from
+    /// `warm`; the certified optimum (`mean`, `peak`) from the document's start, since
+    /// its smoothing scales come from the start and a warm start at a kink (F̄ = 0)
+    /// would leave it none.
+    fn scalarise(&self, lambda: f64, warm: &[f64]) -> Scalarised {
         if self.squared() {
-            least_squares(&self.ratios, lambda, self.bounds, &self.start)
+            least_squares(&self.ratios, lambda, self.bounds, warm)
         } else {
             certified_lagrangian(&self.ratios, lambda, self.bounds, &self.start)
         }
@@ -328,32 +334,15 @@ impl Tracer<'_> {
         }
     }
 
-    /// min T̄ subject to F̄ ≤ ε, between the multipliers of the two ends.
-    fn constrained(&self, epsilon: f64, control: &Control) -> Result<FrontPoint, FrontError> {
-        let log = self.range().map(f64::ln);
-        let (mut lo, mut hi) = (log[0], log[1]);
-        let mut low = self.scalarise(lo.exp());
-        let mut high = self.scalarise(hi.exp());
-        for _ in 0..BISECTION_STEPS {
-            if control.is_cancelled() {
-                return Err(FrontError::Cancelled);
-            }
-            if hi - lo <= 1e-15 * hi.abs().max(1.0) {
-                break;
-            }
-            let mid = 0.5 * (lo + hi);
-            let s = self.scalarise(mid.exp());
-            if self.ratios.values(&s.masses)[0] > epsilon {
-                (lo, low) = (mid, s);
-            } else {
-                (hi, high) = (mid, s);
-            }
-        }
-        // The largest share t of the low-λ minimiser keeping F̄ ≤ ε.
+    /// The design of the bracket [low, high] (F̄(low) > ε ≥ F̄(high)): the largest share
+    /// t of the low-λ minimiser keeping F̄ ≤ ε (F̄ and T̄ are convex, so the combination's
+    /// T̄ is at most the combination of theirs), and the better of the two ends' bounds.
+    fn bracketed(&self, low: &Bracket, high: &Bracket, epsilon: f64) -> (Vec<f64>, f64) {
         let mix = |t: f64| -> Vec<f64> {
-            low.masses
+            low.s
+                .masses
                 .iter()
-                .zip(&high.masses)
+                .zip(&high.s.masses)
                 .map(|(a, b)| t * a + (1.0 - t) * b)
                 .collect()
         };
@@ -370,11 +359,106 @@ impl Tracer<'_> {
                 }
             }
         }
-        let bound = self
-            .bound(&low, lo.exp(), epsilon)
-            .max(self.bound(&high, hi.exp(), epsilon));
-        Ok(self.point(mix(a), epsilon, bound, hi.exp()))
+        let bound = self.bound(&low.s, low.log.exp(), epsilon).max(self.bound(
+            &high.s,
+            high.log.exp(),
+            epsilon,
+        ));
+        (mix(a), bound)
     }
+
+    /// The minimiser at multiplier e^log, from `start`.
+    fn bracket(&self, log: f64, start: &[f64]) -> Bracket {
+        let s = self.scalarise(log.exp(), start);
+        let force = self.ratios.values(&s.masses)[0];
+        Bracket { log, s, force }
+    }
+
+    /// min T̄ subject to F̄ ≤ ε: the multiplier by a safeguarded regula falsi (Illinois)
+    /// on log λ of F̄(λ) − ε, which is decreasing, each Lagrangian warm-started from the
+    /// bracket's nearer end; stops when the point's certificate gap is below a tenth of
+    /// [`CERTIFIED_GAP`] or the bracket is down to rounding. `high` is a multiplier known
+    /// to keep F̄ ≤ ε (the previous point's, the front being traced by ascending ε).
+    fn constrained(
+        &self,
+        epsilon: f64,
+        high: Bracket,
+        control: &Control,
+    ) -> Result<(FrontPoint, Bracket), FrontError> {
+        let mut low = self.bracket(self.range()[0].ln(), &high.s.masses);
+        let mut high = high;
+        // Every design found is feasible and every bound valid for this ε: keep the
+        // design of least T̄ and the greatest bound.
+        let (mut design, mut bound) = if low.force <= epsilon {
+            // Even the least-T̄ minimiser meets the constraint.
+            let b = self.bound(&low.s, low.log.exp(), epsilon);
+            (low.s.masses.clone(), b)
+        } else {
+            self.bracketed(&low, &high, epsilon)
+        };
+        let mut moment = self.ratios.values(&design)[1];
+        // Illinois: halve the weight of an end that stays twice in a row.
+        let (mut w_low, mut w_high) = (1.0, 1.0);
+        let mut last_side = 0i8;
+        for step in 0..BISECTION_STEPS {
+            if control.is_cancelled() {
+                return Err(FrontError::Cancelled);
+            }
+            let gap = (moment - bound) / moment.max(f64::MIN_POSITIVE);
+            if low.force <= epsilon
+                || gap <= 0.1 * CERTIFIED_GAP
+                || high.log - low.log <= 1e-15 * high.log.abs().max(1.0)
+            {
+                break;
+            }
+            let g_low = w_low * (low.force - epsilon);
+            let g_high = w_high * (high.force - epsilon);
+            let secant = (low.log * g_high - high.log * g_low) / (g_high - g_low);
+            // Every fourth step a bisection, and never at the ends: the bracket shrinks
+            // geometrically whatever the curve's shape.
+            let span = high.log - low.log;
+            let mid = if step % 4 == 3 || !secant.is_finite() {
+                0.5 * (low.log + high.log)
+            } else {
+                secant.clamp(low.log + 1e-3 * span, high.log - 1e-3 * span)
+            };
+            let nearer = if mid - low.log < high.log - mid {
+                &low.s.masses
+            } else {
+                &high.s.masses
+            };
+            let trial = self.bracket(mid, nearer);
+            if trial.force > epsilon {
+                low = trial;
+                w_low = 1.0;
+                if last_side == -1 {
+                    w_high *= 0.5;
+                }
+                last_side = -1;
+            } else {
+                high = trial;
+                w_high = 1.0;
+                if last_side == 1 {
+                    w_low *= 0.5;
+                }
+                last_side = 1;
+            }
+            let (x, b) = self.bracketed(&low, &high, epsilon);
+            let t = self.ratios.values(&x)[1];
+            if t < moment {
+                (design, moment) = (x, t);
+            }
+            bound = bound.max(b);
+        }
+        Ok((self.point(design, epsilon, bound, high.log.exp()), high))
+    }
+}
+
+/// One end of a multiplier bracket: log λ, the Lagrangian's minimiser there and its F̄.
+struct Bracket {
+    log: f64,
+    s: Scalarised,
+    force: f64,
 }
 
 /// The front of `points` ≥ 2 points over `bounds` (masses only), for `metric` on `eval`.
@@ -413,9 +497,12 @@ pub fn trace_front(
         least_force = certified_lagrangian(&tracer.ratios, tracer.penalty, bounds, start);
     }
     let lambda_min = tracer.range()[0];
-    let least_moment = tracer.scalarise(lambda_min);
+    let least_moment = tracer.scalarise(lambda_min, start);
     let f_lo = tracer.ratios.values(&least_force.masses)[0];
     let f_hi = tracer.ratios.values(&least_moment.masses)[0].max(f_lo);
+    // The multiplier bracket's upper end, carried from point to point: ε ascends, so
+    // each point's multiplier keeps the next one's constraint.
+    let mut high = (points > 2).then(|| tracer.bracket(tracer.range()[1].ln(), start));
     let mut out = Vec::with_capacity(points);
     for i in 0..points {
         if control.is_cancelled() {
@@ -430,7 +517,10 @@ pub fn trace_front(
             tracer.point(least_moment.masses.clone(), f_hi, b, lambda_min)
         } else {
             let epsilon = f_lo + (f_hi - f_lo) * i as f64 / (points - 1) as f64;
-            tracer.constrained(epsilon, control)?
+            let carried = high.take().expect("a bracket for every intermediate point");
+            let (point, next) = tracer.constrained(epsilon, carried, control)?;
+            high = Some(next);
+            point
         };
         out.push(point);
         progress(i + 1);
