@@ -11,4 +11,4 @@ pub mod solvers;
 
 pub use certify::{Bounds, Certified, certified_optimum};
 pub use objective::Objective;
-pub use solvers::{Control, Cost, Progress, SolveError, SolverReport, solve};
+pub use solvers::{Control, Cost, Progress, SolveError, SolverReport, solve, solve_toward};

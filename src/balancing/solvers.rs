@@ -76,7 +76,8 @@ pub struct SolverReport {
     /// The particle swarm's seed.
     pub seed: Option<u64>,
     pub restarts: u32,
-    /// Of `iterations`, those of the Nelder–Mead polish after a particle swarm.
+    /// Of `iterations`, those of the Nelder–Mead polish after a particle swarm and of the
+    /// phase [`solve_toward`] adds when a run stopped short of the known optimum.
     pub polish_iterations: u64,
     /// Wall-clock time of the whole solve.
     pub elapsed: std::time::Duration,
@@ -439,6 +440,44 @@ pub fn solve(
     budget: &SolverBudget,
     control: &Control,
 ) -> Result<SolverReport, SolveError> {
+    run_solver(objective, bounds, initial, solver, budget, control, None)
+}
+
+/// [`solve`] for an objective whose minimum over the box is known (the certified
+/// optimum of a convex objective): when the run stops above `resume_above` (the optimum
+/// plus the tolerated gap), as Nelder–Mead can on a face of the box or in a kinked
+/// valley, it goes on with one more restarted Nelder–Mead phase in the sine-mapped
+/// coordinates from its best point, of at most [`DEFAULT_POLISH_ITERS`] iterations. The
+/// report counts them with the polish's iterations and restarts.
+pub fn solve_toward(
+    objective: &dyn Cost,
+    bounds: &Bounds,
+    initial: &[f64],
+    solver: Solver,
+    budget: &SolverBudget,
+    control: &Control,
+    resume_above: f64,
+) -> Result<SolverReport, SolveError> {
+    run_solver(
+        objective,
+        bounds,
+        initial,
+        solver,
+        budget,
+        control,
+        Some(resume_above),
+    )
+}
+
+fn run_solver(
+    objective: &dyn Cost,
+    bounds: &Bounds,
+    initial: &[f64],
+    solver: Solver,
+    budget: &SolverBudget,
+    control: &Control,
+    resume_above: Option<f64>,
+) -> Result<SolverReport, SolveError> {
     if bounds.dim() > MAX_VARIABLES || initial.len() != bounds.dim() {
         return Err(SolveError::Solver(format!(
             "{} variables with {} initial values: at most {MAX_VARIABLES}, one initial each",
@@ -474,7 +513,7 @@ pub fn solve(
     let planned = match solver {
         Solver::ParticleSwarm if budget.polish => budget.max_iters + DEFAULT_POLISH_ITERS,
         _ => budget.max_iters,
-    };
+    } + resume_above.map_or(0, |_| DEFAULT_POLISH_ITERS);
     let run = Phase {
         objective,
         tracker: &tracker,
@@ -483,7 +522,8 @@ pub fn solve(
         budget,
         planned,
     };
-    let (termination, restarts, polish_iterations) = if free.is_empty() {
+    let iteration = || tracker.lock().expect("tracker lock").iteration;
+    let (termination, mut restarts, mut polish_iterations) = if free.is_empty() {
         (Termination::AllFixed, 0, 0)
     } else {
         match solver {
@@ -494,16 +534,30 @@ pub fn solve(
             Solver::ParticleSwarm => {
                 let t = run.particle_swarm(mapping(false))?;
                 if budget.polish {
-                    let before = tracker.lock().expect("tracker lock").iteration;
+                    let before = iteration();
                     let (_, r) = run.nelder_mead(mapping(false), before + DEFAULT_POLISH_ITERS)?;
-                    let after = tracker.lock().expect("tracker lock").iteration;
-                    (t, r, after - before)
+                    (t, r, iteration() - before)
                 } else {
                     (t, 0, 0)
                 }
             }
         }
     };
+    let best = tracker.lock().expect("tracker lock").best;
+    if resume_above.is_some_and(|above| best > above)
+        && !free.is_empty()
+        && evaluations.load(Ordering::Relaxed) < budget.max_evaluations
+    {
+        let before = iteration();
+        tracing::debug!(
+            best,
+            ?resume_above,
+            "resuming a run that stopped short of the optimum"
+        );
+        let (_, r) = run.nelder_mead(mapping(true), before + DEFAULT_POLISH_ITERS)?;
+        restarts += r + 1;
+        polish_iterations += iteration() - before;
+    }
     let t = tracker.lock().expect("tracker lock");
     Ok(SolverReport {
         method: solver,

@@ -59,14 +59,24 @@ impl Optimisation {
             let scale = self.optimized.abs().max(1e-12 * self.unbalanced);
             return (self.optimized - self.certified.lower_bound) / scale.max(f64::MIN_POSITIVE);
         }
-        let denominator = if self.certified.value > 1e-12 * self.unbalanced {
-            self.certified.value
-        } else {
-            self.unbalanced.max(f64::MIN_POSITIVE)
-        };
-        (self.optimized - self.certified.value) / denominator
+        (self.optimized - self.certified.value)
+            / gap_denominator(self.certified.value, self.unbalanced)
     }
 }
+
+/// What the gap is relative to: the certified optimum, or the unbalanced value when the
+/// optimum balances to zero (below 1e-12 of it) and has no relative scale.
+fn gap_denominator(certified: f64, unbalanced: f64) -> f64 {
+    if certified > 1e-12 * unbalanced {
+        certified
+    } else {
+        unbalanced.max(f64::MIN_POSITIVE)
+    }
+}
+
+/// A solver run that stops more than this gap above the certified optimum resumes
+/// ([`balancing::solve_toward`]); the golden preset runs all stop below 2e-8.
+pub const RESUME_GAP: f64 = 1e-6;
 
 /// Nelder–Mead starts over placement variables beside the document's design: the
 /// problem is not convex there, so a few seeded random starts guard against a local
@@ -99,19 +109,24 @@ pub fn optimise(
         upper: job.counterweights.iter().map(|c| c.max).collect(),
     };
     let initial: Vec<f64> = job.counterweights.iter().map(|c| c.initial).collect();
-    let solver = balancing::solve(
+    // The certificate first: the solver resumes when it stops more than RESUME_GAP (the
+    // report's gap) above it.
+    let certified = balancing::certified_optimum(&objective, &bounds, &initial);
+    let unbalanced = objective.value(&vec![0.0; initial.len()]);
+    let resume_above = certified.value + RESUME_GAP * gap_denominator(certified.value, unbalanced);
+    let solver = balancing::solve_toward(
         &objective,
         &bounds,
         &initial,
         settings.solver,
         &settings.budget,
         control,
+        resume_above,
     )?;
-    let certified = balancing::certified_optimum(&objective, &bounds, &initial);
     let design = super::tradeoff::fixed_design(job, &solver.masses);
     Ok(Optimisation {
         mode,
-        unbalanced: objective.value(&vec![0.0; initial.len()]),
+        unbalanced,
         initial: objective.value(&initial),
         optimized: objective.value(&solver.masses),
         references: objective.references,

@@ -112,7 +112,9 @@ pub struct SolverSection {
     pub method: Solver,
     /// Iterations over every phase (a swarm's polish included).
     pub iterations: u64,
-    /// Of `iterations`, those of the Nelder–Mead polish after a particle swarm.
+    /// Of `iterations`, those of the Nelder–Mead polish after a particle swarm, and of
+    /// the Nelder–Mead phase that resumes a run which stopped more than 1e-6 (relative)
+    /// above the certified optimum (masses only).
     pub polish_iterations: u64,
     /// Objective evaluations.
     pub evaluations: u64,
