@@ -7,6 +7,7 @@
 //! F0 is the wrench of the six links, G_j the wrench of counterweight j per kilogram.
 //! Forces in N, moments in N·m (reported in N·mm at the boundary), engine frame.
 
+use super::buffer::SampleBuffer;
 use super::coordinates::{ColumnLayout, Slot};
 use super::fourbar::FourBarState;
 use super::placement::Frame;
@@ -22,7 +23,7 @@ pub struct Decomposition {
     samples: usize,
     sample_rate: f64,
     bases: usize,
-    data: Vec<f64>,
+    data: SampleBuffer,
     layout: ColumnLayout,
 }
 
@@ -339,7 +340,7 @@ impl Decomposition {
         let samples = profile.sample_count(sample_rate);
         let layout = ColumnLayout::new(counterweights);
         let bases = layout.columns + 1;
-        let mut data = vec![0.0; bases * 6 * samples];
+        let mut data = SampleBuffer::zeroed(bases * 6 * samples);
         let frames = mechanism.placements.map(|p| Frame::new(mechanism, &p));
         let maps = frames.map(|f| EngineMap::new(&f, cog));
         let linkage = &mechanism.linkage;
