@@ -1,7 +1,6 @@
 //! Kinematics of the two crank-rockers and the shaking wrench they put on the block.
 
 pub mod bodies;
-pub mod buffer;
 pub mod coordinates;
 pub mod evaluation;
 pub mod fourbar;

@@ -7,7 +7,6 @@
 //! F0 is the wrench of the six links, G_j the wrench of counterweight j per kilogram.
 //! Forces in N, moments in N·m (reported in N·mm at the boundary), engine frame.
 
-use super::buffer::SampleBuffer;
 use super::coordinates::{ColumnLayout, Slot};
 use super::fourbar::FourBarState;
 use super::placement::Frame;
@@ -23,7 +22,7 @@ pub struct Decomposition {
     samples: usize,
     sample_rate: f64,
     bases: usize,
-    data: SampleBuffer,
+    data: Vec<f64>,
     layout: ColumnLayout,
 }
 
@@ -92,6 +91,17 @@ fn block_series(
         .chunks_exact_mut(samples)
         .map(|s| &mut s[first..first + n]);
     std::array::from_fn(|_| series.next().expect("six components"))
+}
+
+/// `len` zeros, written rather than taken zeroed from the allocator: the fill's first
+/// touch of each page is a read-modify-write, which on fresh `calloc` pages faults twice
+/// (the shared zero page, then a copy on write); writing the zeros first faults each
+/// page once. Where the allocator reuses freed memory, as in a long-running service,
+/// calloc would have written them too.
+fn zeroed_by_writing(len: usize) -> Vec<f64> {
+    let mut data = Vec::with_capacity(len);
+    data.resize(len, 0.0);
+    data
 }
 
 /// Samples per block of [`Decomposition::compute`]: a block's kinematics stay in L1, and
@@ -340,7 +350,7 @@ impl Decomposition {
         let samples = profile.sample_count(sample_rate);
         let layout = ColumnLayout::new(counterweights);
         let bases = layout.columns + 1;
-        let mut data = SampleBuffer::zeroed(bases * 6 * samples);
+        let mut data = zeroed_by_writing(bases * 6 * samples);
         let frames = mechanism.placements.map(|p| Frame::new(mechanism, &p));
         let maps = frames.map(|f| EngineMap::new(&f, cog));
         let linkage = &mechanism.linkage;

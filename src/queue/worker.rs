@@ -299,8 +299,12 @@ impl Runtime {
             }
             drop(permit);
             this.memory_freed.notify_waiters();
-            // Hand the freed pages back to the system (glibc keeps them otherwise).
-            let _ = tokio::task::spawn_blocking(return_freed_memory).await;
+            // Hand the freed pages back to the system (glibc keeps them otherwise) after a
+            // large job. Not after every job: the next small one would fault the same
+            // pages in again, which cost more than the job's own arithmetic.
+            if need >= TRIM_AFTER_MB {
+                let _ = tokio::task::spawn_blocking(return_freed_memory).await;
+            }
         })))
     }
 
@@ -501,6 +505,11 @@ fn store_failed(e: &super::store::StoreError, what: &str) {
         tracing::error!(error = %e, "{what}");
     }
 }
+
+/// Jobs estimated at this many MiB or more give their memory back when they end; below
+/// it, what they freed stays in the allocator for the next job (at most the workers'
+/// count times this much).
+const TRIM_AFTER_MB: u32 = 32;
 
 /// Returns the allocator's free pages to the system: glibc's malloc keeps what a job freed
 /// in its arenas, so a node's resident memory would stay at its largest job's peak.
