@@ -461,6 +461,24 @@ impl Decomposition {
         w
     }
 
+    /// The six components of [`Decomposition::wrench`] at the samples `picks`, summed in
+    /// the same order (so the same numbers), one series at a time: the picks of a series
+    /// are read in order instead of six times `bases` series per sample.
+    pub fn wrench_at(&self, masses: &[f64], picks: &[usize]) -> [Vec<f64>; 6] {
+        debug_assert_eq!(masses.len(), self.counterweights());
+        std::array::from_fn(|c| {
+            let f0 = self.series(0, c);
+            let mut row: Vec<f64> = picks.iter().map(|&k| f0[k]).collect();
+            for (j, mu) in masses.iter().enumerate() {
+                let g = self.series(j + 1, c);
+                for (v, &k) in row.iter_mut().zip(picks) {
+                    *v += mu * g[k];
+                }
+            }
+            row
+        })
+    }
+
     /// Σ_k F_c(t_k; μ)² by direct summation over the samples, eight partial sums wide.
     pub fn sum_of_squares(&self, masses: &[f64], component: usize) -> f64 {
         debug_assert_eq!(masses.len(), self.counterweights());

@@ -111,21 +111,18 @@ pub struct Traces {
 
 /// The eight rows at the picked samples for masses μ, in report units.
 fn series(eval: &ProfileEvaluation, masses: &[f64], picks: &[usize]) -> Components<Vec<f64>> {
-    let d = &eval.decomposition;
-    let mut rows: [Vec<f64>; 8] = std::array::from_fn(|_| Vec::with_capacity(picks.len()));
-    for &k in picks {
-        let w = d.wrench(masses, k);
-        let t = [w[3] * NMM_PER_NM, w[4] * NMM_PER_NM, w[5] * NMM_PER_NM];
-        let f_norm = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
-        let t_norm = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
-        for (row, v) in rows
-            .iter_mut()
-            .zip([w[0], w[1], w[2], t[0], t[1], t[2], f_norm, t_norm])
-        {
-            row.push(v);
-        }
+    let [fx, fy, fz, mut tx, mut ty, mut tz] = eval.decomposition.wrench_at(masses, picks);
+    for t in [&mut tx, &mut ty, &mut tz] {
+        t.iter_mut().for_each(|v| *v *= NMM_PER_NM);
     }
-    let mut rows = rows.map(Some);
+    let norm = |a: &[f64], b: &[f64], c: &[f64]| -> Vec<f64> {
+        (0..a.len())
+            .map(|i| (a[i] * a[i] + b[i] * b[i] + c[i] * c[i]).sqrt())
+            .collect()
+    };
+    let f_norm = norm(&fx, &fy, &fz);
+    let t_norm = norm(&tx, &ty, &tz);
+    let mut rows = [fx, fy, fz, tx, ty, tz, f_norm, t_norm].map(Some);
     Components::from_fn(|c| rows[c.index()].take().expect("each row once"))
 }
 
