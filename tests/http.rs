@@ -255,6 +255,11 @@ async fn cancel_stops_queued_and_running_jobs() {
     assert_eq!(r.json()["status"], json!("cancelled"));
     let r = s.cancel(&running).await;
     assert_eq!(r.status, 202);
+    let reply = r.json();
+    // The reply's phase agrees with its status: a running job is never `queued`.
+    if reply["status"] == json!("running") {
+        assert_ne!(reply["progress"]["phase"], json!("queued"), "{reply}");
+    }
     // A million swarm iterations take minutes: finishing at all within the bound means
     // the cancel stopped the run.
     let done = s

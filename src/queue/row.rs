@@ -96,7 +96,9 @@ impl JobRow {
         let status = Status::parse(&self.status)
             .ok_or_else(|| StoreError::Corrupt(format!("status '{}'", self.status)))?;
         // The phase its status implies: only a running job's worker reports finer ones,
-        // and progress a stopped job last reported stays as it was.
+        // and progress a stopped job last reported stays as it was. A claimed job whose
+        // worker has reported nothing yet still holds the progress stored at submit: its
+        // phase says `running`, as its status does.
         let implied = match status {
             Status::Queued => Phase::Queued,
             Status::Running => Phase::Running,
