@@ -20,19 +20,29 @@ fn curl_session() -> String {
 async fn the_readme_curl_session_works_as_pasted() {
     let script = curl_session();
     assert!(
-        script.contains("BASE=http://127.0.0.1:8080\n"),
-        "the session starts from the default address"
+        script.contains("BASE=${BASE:-http://127.0.0.1:8080}\n"),
+        "the session takes BASE from the environment, with the default address"
+    );
+    assert!(
+        !script.contains("grep"),
+        "the session needs only curl and sed"
+    );
+    assert!(
+        script.contains("cd \"$(mktemp -d)\""),
+        "the session writes its files into a temporary directory"
     );
     let app = TestApp::spawn().await;
-    let script = script.replace(
-        "BASE=http://127.0.0.1:8080",
-        &format!("BASE=http://{}", app.addr()),
-    );
-    let work = app.dir().path().join("session");
-    std::fs::create_dir_all(&work).unwrap();
+    // The session runs unchanged: the address comes from BASE, its files go to a new
+    // directory under TMPDIR, and the working directory stays as it was.
+    let tmp = app.dir().path().join("tmp");
+    let here = app.dir().path().join("here");
+    std::fs::create_dir_all(&tmp).unwrap();
+    std::fs::create_dir_all(&here).unwrap();
     let run = tokio::process::Command::new("bash")
-        .args(["-euo", "pipefail", "-c", &script])
-        .current_dir(&work)
+        .args(["-c", &script])
+        .env("BASE", format!("http://{}", app.addr()))
+        .env("TMPDIR", &tmp)
+        .current_dir(&here)
         .kill_on_drop(true)
         .output();
     let out = tokio::time::timeout(Duration::from_secs(180), run)
@@ -47,6 +57,17 @@ async fn the_readme_curl_session_works_as_pasted() {
         out.status,
         support::truncate(&stdout, 3000)
     );
+    assert_eq!(
+        std::fs::read_dir(&here).unwrap().count(),
+        0,
+        "nothing written into the working directory"
+    );
+    let dirs: Vec<_> = std::fs::read_dir(&tmp)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(dirs.len(), 1, "one temporary directory: {dirs:?}");
+    let work = &dirs[0];
     // What it fetched is what it says.
     let result: serde_json::Value =
         serde_json::from_slice(&std::fs::read(work.join("result.json")).unwrap()).unwrap();
@@ -65,6 +86,12 @@ async fn the_readme_curl_session_works_as_pasted() {
     assert!(
         stdout.contains("\"status\":\"cancelled\"") || stdout.contains("\"cancel_requested\":true")
     );
+    // Each JSON answer printed ends its line: no run-together documents.
+    assert!(
+        !stdout.contains("}{"),
+        "{}",
+        support::truncate(&stdout, 3000)
+    );
     // The bad document's answer names the field.
     assert!(
         stdout.contains("\"status\":422"),
@@ -76,4 +103,31 @@ async fn the_readme_curl_session_works_as_pasted() {
         "the 422 names the field"
     );
     app.shutdown().await;
+}
+
+/// A POST that fails stops the session at once, rather than waiting on an empty id.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_readme_curl_session_stops_when_the_server_is_not_there() {
+    let script = curl_session();
+    let dir = support::TempDir::new("readme-down");
+    // A port nothing listens on: bind one, note it, let it go.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let run = tokio::process::Command::new("bash")
+        .args(["-c", &script])
+        .env("BASE", format!("http://127.0.0.1:{port}"))
+        .env("TMPDIR", dir.path())
+        .current_dir(dir.path())
+        .kill_on_drop(true)
+        .output();
+    let out = tokio::time::timeout(Duration::from_secs(30), run)
+        .await
+        .expect("the session stops within 30 s")
+        .expect("bash runs");
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("the POST failed"), "{stderr}");
 }
