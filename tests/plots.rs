@@ -21,17 +21,67 @@ fn problem(r: &Response, status: u16, what: &str) -> Value {
     r.problem(status, what)
 }
 
+/// A text element with the box it covers, estimated from its position, anchor, font size
+/// and length (the browser lays the text out; a sans-serif digit is about 0.55 em wide).
+#[derive(Debug, Clone)]
+struct Label {
+    text: String,
+    /// Left, top, right, bottom (px).
+    bounds: [f64; 4],
+}
+
 /// What a plot's SVG holds, as an XML parser reads it.
 #[derive(Debug)]
 struct Svg {
     width: f64,
     height: f64,
     texts: Vec<String>,
+    /// Unrotated texts with their boxes.
+    labels: Vec<Label>,
     /// Points of each data series (polylines of stroke width 2).
     series: Vec<Vec<(f64, f64)>>,
     circles: usize,
     /// (fill, opacity) of every rect.
     rects: Vec<(String, String)>,
+    /// Legend swatches: rects of 14 × 10 px, as left, top, right, bottom.
+    swatches: Vec<[f64; 4]>,
+}
+
+/// Where a text sits: its box from the SVG attributes plotters writes (`x`, `y`, `dy` in
+/// em or ex, `text-anchor`, `font-size`).
+fn label_bounds(n: roxmltree::Node, text: &str) -> Option<[f64; 4]> {
+    let x: f64 = n.attribute("x")?.parse().ok()?;
+    let y: f64 = n.attribute("y")?.parse().ok()?;
+    let size: f64 = n
+        .attribute("font-size")
+        .and_then(|v| v.trim_end_matches("px").parse().ok())
+        .unwrap_or(12.0);
+    let dy = n.attribute("dy").map_or(0.0, |d| {
+        if let Some(em) = d.strip_suffix("em") {
+            em.parse::<f64>().unwrap_or(0.0) * size
+        } else if let Some(ex) = d.strip_suffix("ex") {
+            ex.parse::<f64>().unwrap_or(0.0) * 0.5 * size
+        } else {
+            d.parse().unwrap_or(0.0)
+        }
+    });
+    let width = 0.55 * size * text.chars().count() as f64;
+    let left = match n.attribute("text-anchor") {
+        Some("middle") => x - width / 2.0,
+        Some("end") => x - width,
+        _ => x,
+    };
+    let baseline = y + dy;
+    Some([
+        left,
+        baseline - 0.72 * size,
+        left + width,
+        baseline + 0.2 * size,
+    ])
+}
+
+fn overlap(a: &[f64; 4], b: &[f64; 4]) -> bool {
+    a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3]
 }
 
 fn parse_svg(text: &str, what: &str) -> Svg {
@@ -53,13 +103,27 @@ fn parse_svg(text: &str, what: &str) -> Svg {
         width: number(root, "width"),
         height: number(root, "height"),
         texts: Vec::new(),
+        labels: Vec::new(),
         series: Vec::new(),
         circles: 0,
         rects: Vec::new(),
+        swatches: Vec::new(),
     };
     for n in doc.descendants().filter(|n| n.is_element()) {
         match n.tag_name().name() {
-            "text" => svg.texts.push(n.text().unwrap_or("").trim().to_string()),
+            "text" => {
+                let t = n.text().unwrap_or("").trim().to_string();
+                if n.attribute("transform").is_none()
+                    && !t.is_empty()
+                    && let Some(bounds) = label_bounds(n, &t)
+                {
+                    svg.labels.push(Label {
+                        text: t.clone(),
+                        bounds,
+                    });
+                }
+                svg.texts.push(t);
+            }
             "polyline" if n.attribute("stroke-width") == Some("2") => {
                 let points = n
                     .attribute("points")
@@ -75,10 +139,20 @@ fn parse_svg(text: &str, what: &str) -> Svg {
                 svg.series.push(points);
             }
             "circle" => svg.circles += 1,
-            "rect" => svg.rects.push((
-                n.attribute("fill").unwrap_or("").to_string(),
-                n.attribute("opacity").unwrap_or("").to_string(),
-            )),
+            "rect" => {
+                svg.rects.push((
+                    n.attribute("fill").unwrap_or("").to_string(),
+                    n.attribute("opacity").unwrap_or("").to_string(),
+                ));
+                let dims = ["x", "y", "width", "height"]
+                    .map(|a| n.attribute(a).and_then(|v| v.parse::<f64>().ok()));
+                if let [Some(x), Some(y), Some(w), Some(h)] = dims
+                    && (w - 14.0).abs() < 1.5
+                    && (h - 10.0).abs() < 1.5
+                {
+                    svg.swatches.push([x, y, x + w, y + h]);
+                }
+            }
             _ => {}
         }
     }
@@ -97,6 +171,53 @@ impl Svg {
                 "{what}: no text {w:?} in {:?}",
                 self.texts
             );
+        }
+    }
+
+    /// The legend boxes: each swatch with the label beside it.
+    fn legend_boxes(&self) -> Vec<[f64; 4]> {
+        self.swatches
+            .iter()
+            .map(|sw| {
+                let label = self.labels.iter().find(|l| {
+                    (l.bounds[0] - sw[2]).abs() < 10.0
+                        && l.bounds[1] < sw[3] + 4.0
+                        && l.bounds[3] > sw[1] - 4.0
+                });
+                let right = label.map_or(sw[2], |l| l.bounds[2]);
+                [sw[0], sw[1], right, sw[3]]
+            })
+            .collect()
+    }
+
+    /// No legend box holds a point of a drawn series.
+    fn assert_legends_clear_of_data(&self, what: &str) {
+        let boxes = self.legend_boxes();
+        for b in &boxes {
+            for s in &self.series {
+                for &(x, y) in s {
+                    assert!(
+                        !(b[0] <= x && x <= b[2] && b[1] <= y && y <= b[3]),
+                        "{what}: series point ({x}, {y}) under the legend box {b:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// No two texts (tick labels, titles, legend labels, markers) cover each other.
+    fn assert_no_overlapping_text(&self, what: &str) {
+        for (i, a) in self.labels.iter().enumerate() {
+            for b in &self.labels[i + 1..] {
+                assert!(
+                    !overlap(&a.bounds, &b.bounds),
+                    "{what}: {:?} at {:?} overlaps {:?} at {:?}",
+                    a.text,
+                    a.bounds,
+                    b.text,
+                    b.bounds
+                );
+            }
         }
     }
 
@@ -123,14 +244,6 @@ fn names(list: &Value) -> Vec<String> {
         .iter()
         .map(|p| p["name"].as_str().expect("name").to_string())
         .collect()
-}
-
-/// The number of response cases (unbalanced, balanced, cs_balanced) in a result.
-fn cases(result: &Value) -> usize {
-    ["unbalanced", "balanced", "cs_balanced"]
-        .iter()
-        .filter(|c| result["response"].get(**c).is_some())
-        .count()
 }
 
 /// Modes whose participation curve reaches the drawn range (the highest curve minus
@@ -171,6 +284,99 @@ fn participating_modes(result: &Value) -> usize {
         .count()
 }
 
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default()
+}
+
+/// Which panels have something to draw: a panel (its series' values) is left out when
+/// every value is at most 1e-9 of the largest in the whole plot.
+fn live_panels(panels: &[Vec<Vec<f64>>]) -> Vec<bool> {
+    let magnitude = |p: &Vec<Vec<f64>>| p.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = panels.iter().map(magnitude).fold(0.0, f64::max);
+    panels
+        .iter()
+        .map(|p| scale == 0.0 || magnitude(p) > 1e-9 * scale)
+        .collect()
+}
+
+/// The response cases present, in drawing order.
+fn response_cases(result: &Value) -> Vec<&Value> {
+    ["unbalanced", "balanced", "cs_balanced"]
+        .iter()
+        .filter_map(|c| result["response"].get(*c))
+        .collect()
+}
+
+/// Per panel of a plot: its title and whether it is drawn; and the series per panel.
+fn panels_of(result: &Value, plot: &str) -> (Vec<(String, bool)>, usize) {
+    let xyz = ["x", "y", "z"];
+    let (titles, values): (Vec<String>, Vec<Vec<Vec<f64>>>) = match plot {
+        "forces" | "moments" => {
+            let names = if plot == "forces" {
+                ["Fx", "Fy", "Fz"]
+            } else {
+                ["Tx", "Ty", "Tz"]
+            };
+            let t = &result["traces"]["vs"];
+            names
+                .iter()
+                .map(|c| {
+                    (
+                        c.to_string(),
+                        vec![numbers(&t["unbalanced"][c]), numbers(&t["balanced"][c])],
+                    )
+                })
+                .unzip()
+        }
+        "velocity" | "spectrum" | "angular_velocity" => xyz
+            .iter()
+            .map(|a| {
+                let series = response_cases(result)
+                    .iter()
+                    .map(|c| match plot {
+                        "velocity" => numbers(&c["traces"]["velocity_mm_s"][a]),
+                        "spectrum" => numbers(&c["spectrum"]["amplitude_mm_s"][a]),
+                        _ => numbers(&c["traces"]["angular_velocity_rad_s"][a]),
+                    })
+                    .collect();
+                let title = if plot == "angular_velocity" {
+                    format!("θ{a}")
+                } else {
+                    format!("Y{a}")
+                };
+                (title, series)
+            })
+            .unzip(),
+        "mount_forces" => {
+            let n = result["response"]["unbalanced"]["traces"]["mount_force_n"]
+                .as_array()
+                .unwrap()
+                .len();
+            (0..n)
+                .map(|m| {
+                    let series = response_cases(result)
+                        .iter()
+                        .map(|c| numbers(&c["traces"]["mount_force_n"][m]))
+                        .collect();
+                    (format!("Mount {}", m + 1), series)
+                })
+                .unzip()
+        }
+        other => panic!("{other} has no panels"),
+    };
+    let live = live_panels(&values);
+    let per_panel = values.first().map_or(0, Vec::len);
+    (titles.into_iter().zip(live).collect(), per_panel)
+}
+
+/// The series a plot of panels draws: those of its live panels.
+fn drawn_series(result: &Value, plot: &str) -> usize {
+    let (panels, per_panel) = panels_of(result, plot);
+    per_panel * panels.iter().filter(|(_, live)| *live).count()
+}
+
 /// Fetches and checks every plot the job lists against its result.
 async fn check_every_plot(http: &Http, id: &str, expected: &[&str]) {
     let list = get(http, &format!("/v1/jobs/{id}/plots")).await;
@@ -191,9 +397,14 @@ async fn check_every_plot(http: &Http, id: &str, expected: &[&str]) {
         assert_eq!(r.header("content-type"), Some("image/svg+xml"), "{what}");
         let svg = parse_svg(&r.text(), &what);
         svg.assert_series_inside(&what);
+        svg.assert_legends_clear_of_data(&what);
+        svg.assert_no_overlapping_text(&what);
         let (labels, series): (Vec<&str>, usize) = match name {
-            "forces" => (vec!["Time (s)", "Fx (N)", "Fy (N)", "Fz (N)"], 6),
-            "moments" => (vec!["Time (s)", "Tx (N·mm)", "Ty (N·mm)", "Tz (N·mm)"], 6),
+            "forces" => (
+                vec!["Time (s)", "Fx (N)", "Fy (N)"],
+                drawn_series(&result, name),
+            ),
+            "moments" => (vec!["Time (s)", "Tz (N·mm)"], drawn_series(&result, name)),
             "convergence" => (vec!["Iteration (count)", "Objective f (1 = unbalanced)"], 2),
             "frf" => (
                 vec![
@@ -205,27 +416,23 @@ async fn check_every_plot(http: &Http, id: &str, expected: &[&str]) {
                 ],
                 6,
             ),
-            "modes" => (vec!["x (mm)", "y (mm)", "z (mm)"], modes),
+            "modes" => (vec!["Mode 1: 9.813 Hz (rx)"], modes),
             "participation" => (
                 vec!["Frequency (Hz)", "|Yx| (dB re 1 (m/s)/N)"],
                 1 + participating_modes(&result),
             ),
             "velocity" => (
-                vec![
-                    "Time (s)",
-                    "Velocity Yx (mm/s)",
-                    "Velocity Yy (mm/s)",
-                    "Velocity Yz (mm/s)",
-                ],
-                3 * cases(&result),
+                vec!["Time (s)", "Velocity Yx (mm/s)", "Velocity Yy (mm/s)"],
+                drawn_series(&result, name),
             ),
             "spectrum" => (
-                vec![
-                    "Frequency (Hz)",
-                    "Amplitude |Yx| (mm/s)",
-                    "Amplitude |Yz| (mm/s)",
-                ],
-                3 * cases(&result),
+                vec!["Frequency (Hz)", "Amplitude |Yx| (mm/s)"],
+                drawn_series(&result, name),
+            ),
+            "angular_velocity" => (vec!["Time (s)", "θz (rad/s)"], drawn_series(&result, name)),
+            "mount_forces" => (
+                vec!["Time (s)", "|f| (N)", "Mount 1", "Mount 4"],
+                drawn_series(&result, name),
             ),
             "campbell" => (
                 vec!["Crank speed (rpm)", "Frequency (Hz)", "1×", "4×"],
@@ -235,6 +442,35 @@ async fn check_every_plot(http: &Http, id: &str, expected: &[&str]) {
         };
         svg.assert_texts(&labels, &what);
         assert_eq!(svg.series.len(), series, "{what}: data series");
+        if [
+            "forces",
+            "moments",
+            "velocity",
+            "spectrum",
+            "angular_velocity",
+            "mount_forces",
+        ]
+        .contains(&name)
+        {
+            // A panel of rounding noise is left out, and the caption says which.
+            let (panels, _) = panels_of(&result, name);
+            for (title, live) in panels {
+                assert_eq!(
+                    svg.has_text(&title),
+                    live,
+                    "{what}: panel {title} drawn: {live}"
+                );
+                if !live {
+                    assert!(
+                        svg.texts
+                            .iter()
+                            .any(|t| t.contains(&title) && t.contains("≈ 0 throughout")),
+                        "{what}: the caption names the omitted {title}: {:?}",
+                        svg.texts
+                    );
+                }
+            }
+        }
         match name {
             "modes" => {
                 for s in &svg.series {
@@ -284,6 +520,8 @@ async fn every_listed_plot_is_an_svg_with_labelled_axes_and_its_series() {
         "participation",
         "velocity",
         "spectrum",
+        "angular_velocity",
+        "mount_forces",
         "campbell",
     ];
     let without_solver: Vec<&str> = all.into_iter().filter(|n| *n != "convergence").collect();
@@ -304,8 +542,40 @@ async fn every_listed_plot_is_an_svg_with_labelled_axes_and_its_series() {
         "{:?}",
         svg.texts
     );
-    assert_eq!(svg.series.len(), 6);
     svg.assert_series_inside("forces cs");
+    svg.assert_legends_clear_of_data("forces cs");
+    svg.assert_no_overlapping_text("forces cs");
+    // A planar engine's Fz is rounding noise: its panel is left out.
+    let result = get(&http, &format!("/v1/jobs/{balance}/result"))
+        .await
+        .json();
+    let (panels, _) = panels_of(&result, "forces");
+    assert!(
+        panels.iter().any(|(t, live)| t == "Fz" && !live),
+        "the preset's Fz is noise: {panels:?}"
+    );
+    assert!(!svg.has_text("Fz (N)"), "{:?}", svg.texts);
+
+    // Small and large sizes keep their tick labels apart and their legends off the data.
+    for (name, w, h) in [
+        ("campbell", 420, 320),
+        ("modes", 420, 420),
+        ("forces", 360, 600),
+        ("frf", 2400, 1600),
+        ("spectrum", 500, 500),
+    ] {
+        let r = get(
+            &http,
+            &format!("/v1/jobs/{balance}/plots/{name}.svg?width={w}&height={h}"),
+        )
+        .await;
+        assert_eq!(r.status, 200, "{name}");
+        let what = format!("{name} at {w}×{h}");
+        let svg = parse_svg(&r.text(), &what);
+        svg.assert_series_inside(&what);
+        svg.assert_legends_clear_of_data(&what);
+        svg.assert_no_overlapping_text(&what);
+    }
     app.shutdown().await;
 }
 

@@ -87,46 +87,49 @@ pub fn campbell(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotE
     let margin = cs.margin_pct;
     chart::document(size, "Campbell diagram", |area| {
         let (rpm0, rpm1) = g.rpm_range;
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!("Excitation orders against natural frequencies; shaded: safe bands (±{margin} %)"),
-                (FONT, 15),
+        let mut entries = vec![("safe band".to_string(), SAFE)];
+        entries.extend(g.natural_hz.iter().enumerate().map(|(mode, &f)| {
+            (
+                format!("f{} = {} Hz", mode + 1, chart::tick(f)),
+                chart::palette(mode),
             )
+        }));
+        let title = format!(
+            "Excitation orders against natural frequencies; shaded: safe bands (±{margin} %)"
+        );
+        let area = chart::legend_strip(area, Some(&title), &entries)?;
+        let (width, height) = area.dim_in_pixel();
+        let mut chart = ChartBuilder::on(&area)
             .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(72)
+            // Room on the right for the order labels at the lines' ends.
+            .margin_right(36)
+            .x_label_area_size(44)
+            .y_label_area_size(80)
             .build_cartesian_2d(rpm0..rpm1, 0.0..g.f_top)?;
         let ticks = |v: &f64| chart::tick(*v);
         chart
             .configure_mesh()
             .x_desc("Crank speed (rpm)")
             .y_desc("Frequency (Hz)")
+            .x_labels(chart::x_tick_count(width, rpm0, rpm1))
+            .y_labels(chart::y_tick_count(height))
             .x_label_formatter(&ticks)
             .y_label_formatter(&ticks)
             .bold_line_style(chart::GRID)
             .light_line_style(WHITE)
-            .label_style((FONT, 12))
-            .axis_desc_style((FONT, 13))
+            .label_style((FONT, chart::font(chart::TICK_FONT)))
+            .axis_desc_style((FONT, chart::font(chart::AXIS_FONT)))
             .draw()?;
-        chart
-            .draw_series(
-                g.safe_bands.iter().map(|&(a, b)| {
-                    Rectangle::new([(a, 0.0), (b, g.f_top)], SAFE.mix(0.45).filled())
-                }),
-            )?
-            .label("safe band")
-            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], SAFE.filled()));
+        chart.draw_series(
+            g.safe_bands
+                .iter()
+                .map(|&(a, b)| Rectangle::new([(a, 0.0), (b, g.f_top)], SAFE.mix(0.45).filled())),
+        )?;
         for (mode, &f) in g.natural_hz.iter().enumerate() {
-            let color = chart::palette(mode);
-            chart
-                .draw_series(LineSeries::new(
-                    [(rpm0, f), (rpm1, f)],
-                    color.stroke_width(SERIES_WIDTH),
-                ))?
-                .label(format!("f{} = {} Hz", mode + 1, chart::tick(f)))
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled())
-                });
+            chart.draw_series(LineSeries::new(
+                [(rpm0, f), (rpm1, f)],
+                chart::palette(mode).stroke_width(SERIES_WIDTH),
+            ))?;
         }
         for &(k, [start, end]) in &g.order_lines {
             chart.draw_series(LineSeries::new(
@@ -136,7 +139,7 @@ pub fn campbell(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotE
             chart.draw_series(std::iter::once(Text::new(
                 format!("{k}×"),
                 end,
-                (FONT, 12).into_font(),
+                (FONT, chart::font(chart::TICK_FONT)).into_font(),
             )))?;
         }
         chart.draw_series(
@@ -144,13 +147,7 @@ pub fn campbell(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotE
                 .iter()
                 .map(|&(_, _, rpm, f)| Circle::new((rpm, f), 4, RED.stroke_width(1))),
         )?;
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(chart::MARKER)
-            .label_font((FONT, 12))
-            .draw()
+        Ok(())
     })
 }
 

@@ -12,6 +12,8 @@
 //! | `participation` | each mode's part of one output (Fig. 7) | Hz, dB re 1 (m/s)/N |
 //! | `velocity` | COG velocities per response case (Figs. 8, 11) | time (s), mm/s |
 //! | `spectrum` | their amplitude spectra (Fig. 10) | Hz, mm/s |
+//! | `angular_velocity` | the block's angular velocities per response case | time (s), rad/s |
+//! | `mount_forces` | the force each mount transmits, per response case | time (s), N |
 //! | `campbell` | orders vs speed against f_n, safe bands | rpm, Hz |
 //! | `tradeoff` | the force–moment front, unbalanced, 0.5/0.5 optimum, knee | ratios to unbalanced |
 //! | `decoupling` | kinetic energy per mode and DOF, initial and optimised mounts | mode, DOF (%) |
@@ -53,13 +55,15 @@ pub enum PlotName {
     Participation,
     Velocity,
     Spectrum,
+    AngularVelocity,
+    MountForces,
     Campbell,
     Tradeoff,
     Decoupling,
 }
 
 impl PlotName {
-    pub const ALL: [PlotName; 11] = [
+    pub const ALL: [PlotName; 13] = [
         PlotName::Forces,
         PlotName::Moments,
         PlotName::Convergence,
@@ -68,6 +72,8 @@ impl PlotName {
         PlotName::Participation,
         PlotName::Velocity,
         PlotName::Spectrum,
+        PlotName::AngularVelocity,
+        PlotName::MountForces,
         PlotName::Campbell,
         PlotName::Tradeoff,
         PlotName::Decoupling,
@@ -83,6 +89,8 @@ impl PlotName {
             PlotName::Participation => "participation",
             PlotName::Velocity => "velocity",
             PlotName::Spectrum => "spectrum",
+            PlotName::AngularVelocity => "angular_velocity",
+            PlotName::MountForces => "mount_forces",
             PlotName::Campbell => "campbell",
             PlotName::Tradeoff => "tradeoff",
             PlotName::Decoupling => "decoupling",
@@ -103,6 +111,8 @@ impl PlotName {
             PlotName::Participation => "Modal participation",
             PlotName::Velocity => "Velocity response, unbalanced vs balanced",
             PlotName::Spectrum => "Velocity amplitude spectra",
+            PlotName::AngularVelocity => "Angular velocity, unbalanced vs balanced",
+            PlotName::MountForces => "Mount forces, unbalanced vs balanced",
             PlotName::Campbell => "Campbell diagram",
             PlotName::Tradeoff => "Force–moment front",
             PlotName::Decoupling => "Mount design: mode decoupling",
@@ -112,9 +122,12 @@ impl PlotName {
     /// Width and height (px) when the request names none.
     pub fn default_size(self) -> (u32, u32) {
         match self {
-            PlotName::Forces | PlotName::Moments | PlotName::Velocity | PlotName::Spectrum => {
-                (900, 900)
-            }
+            PlotName::Forces
+            | PlotName::Moments
+            | PlotName::Velocity
+            | PlotName::Spectrum
+            | PlotName::AngularVelocity => (900, 900),
+            PlotName::MountForces => (900, 1100),
             PlotName::Frf => (900, 700),
             PlotName::Modes => (1050, 720),
             PlotName::Convergence | PlotName::Participation | PlotName::Campbell => (900, 560),
@@ -135,6 +148,7 @@ impl PlotName {
             PlotName::Participation => frf::check_participation(data),
             PlotName::Velocity => traces::check_velocity(data),
             PlotName::Spectrum => traces::check_spectrum(data),
+            PlotName::AngularVelocity | PlotName::MountForces => traces::check_velocity(data),
             PlotName::Campbell => campbell::check(data),
             PlotName::Tradeoff => tradeoff::check(data),
             PlotName::Decoupling => decoupling::check(data),
@@ -203,6 +217,8 @@ pub fn render(
         PlotName::Participation => frf::participation(data, size),
         PlotName::Velocity => traces::velocity(data, size),
         PlotName::Spectrum => traces::spectrum(data, size),
+        PlotName::AngularVelocity => traces::angular_velocity(data, size),
+        PlotName::MountForces => traces::mount_forces(data, size),
         PlotName::Campbell => campbell::campbell(data, size),
         PlotName::Tradeoff => tradeoff::front(data, size),
         PlotName::Decoupling => decoupling::decoupling(data, size),

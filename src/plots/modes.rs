@@ -123,8 +123,8 @@ pub fn mode_shapes(data: &ResultDocument, size: (u32, u32)) -> Result<String, Pl
     let half = 0.5 * size_mm * (1.0 + 2.0 * DISPLAY_FRACTION);
     let range = |a: usize| (centre[a] - half)..(centre[a] + half);
     let rest = edge_path(&outline);
-    let caption =
-        "Mode shapes (outline: box spanned by the mounts; displacements scaled for display)";
+    let caption = "Mode shapes: x, y, z in mm, ticks on x (right) and y (up); dashed: the box \
+        spanned by the mounts at rest, solid: displaced, scaled for display";
     chart::document(size, caption, |area| {
         let columns = 3.min(modes.len());
         let rows = modes.len().div_ceil(columns);
@@ -138,8 +138,10 @@ pub fn mode_shapes(data: &ResultDocument, size: (u32, u32)) -> Result<String, Pl
                 chart::tick(mode.frequency_hz),
                 mode.dominant
             );
+            let room = panel.dim_in_pixel().0.saturating_sub(12);
+            let title_px = chart::fitting_font(&title, room, chart::TITLE_FONT);
             let mut chart = ChartBuilder::on(panel)
-                .caption(title, (FONT, 14))
+                .caption(title, (FONT, chart::font(title_px)))
                 .margin(6)
                 .build_cartesian_3d(range(0), range(1), range(2))?;
             chart.with_projection(|mut p| {
@@ -151,29 +153,20 @@ pub fn mode_shapes(data: &ResultDocument, size: (u32, u32)) -> Result<String, Pl
             let ticks = |v: &f64| chart::tick(*v);
             chart
                 .configure_axes()
+                // The three axes span the same range, and the ends of the x and z
+                // axes meet at the front corner, where their labels would run into
+                // each other: z is labelled by the other two.
                 .x_labels(3)
                 .y_labels(3)
-                .z_labels(3)
+                .z_labels(0)
                 .max_light_lines(0)
                 .axis_panel_style(chart::GRID.mix(0.35))
                 .bold_grid_style(chart::GRID)
-                .label_style((FONT, 10))
+                .label_style((FONT, chart::font(11)))
                 .x_formatter(&ticks)
                 .y_formatter(&ticks)
                 .z_formatter(&ticks)
                 .draw()?;
-            let (x, y, z) = (range(0), range(1), range(2));
-            for (label, at) in [
-                ("x (mm)", (x.end, y.start, z.start)),
-                ("y (mm)", (x.start, y.end, z.start)),
-                ("z (mm)", (x.start, y.start, z.end)),
-            ] {
-                chart.draw_series(std::iter::once(Text::new(
-                    label,
-                    at,
-                    (FONT, 11).into_font().color(&chart::MARKER),
-                )))?;
-            }
             chart.draw_series(std::iter::once(DashedPathElement::new(
                 rest.iter().copied().map(tuple),
                 4,

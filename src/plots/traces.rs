@@ -86,6 +86,8 @@ pub fn wrench(
         "{what}, unbalanced vs balanced ({} profile)",
         profile.as_str().to_uppercase()
     );
+    let (panels, omitted) = chart::without_flat(panels);
+    let caption = chart::noting_omitted(&caption, &omitted);
     chart::document(size, &caption, |area| chart::stacked(area, &panels))
 }
 
@@ -154,9 +156,9 @@ pub fn velocity(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotE
         .map(|(case, c)| (case, c.traces.time_s.as_slice(), &c.traces.velocity_mm_s))
         .collect();
     let panels = axis_panels(&cases, "Time (s)", |a| format!("Velocity Y{a} (mm/s)"), &[]);
-    chart::document(size, "Velocity response of the centre of gravity", |area| {
-        chart::stacked(area, &panels)
-    })
+    let (panels, omitted) = chart::without_flat(panels);
+    let caption = chart::noting_omitted("Velocity response of the centre of gravity", &omitted);
+    chart::document(size, &caption, |area| chart::stacked(area, &panels))
 }
 
 /// Amplitude spectra of the steady-state velocities, natural frequencies marked.
@@ -178,7 +180,61 @@ pub fn spectrum(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotE
         |a| format!("Amplitude |Y{a}| (mm/s)"),
         &natural,
     );
-    chart::document(size, "Velocity amplitude spectra (steady state)", |area| {
-        chart::stacked(area, &panels)
-    })
+    let (panels, omitted) = chart::without_flat(panels);
+    let caption = chart::noting_omitted("Velocity amplitude spectra (steady state)", &omitted);
+    chart::document(size, &caption, |area| chart::stacked(area, &panels))
+}
+
+/// θx, θy, θz of the block against time, one series per response case.
+pub fn angular_velocity(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
+    let cases: Vec<_> = cases(data, "angular velocity traces")?
+        .into_iter()
+        .map(|(case, c)| {
+            (
+                case,
+                c.traces.time_s.as_slice(),
+                &c.traces.angular_velocity_rad_s,
+            )
+        })
+        .collect();
+    let panels: Vec<Panel> = axis_panels(&cases, "Time (s)", |a| format!("θ{a} (rad/s)"), &[])
+        .into_iter()
+        .zip(["θx", "θy", "θz"])
+        .map(|(mut p, name)| {
+            p.title = name.into();
+            p
+        })
+        .collect();
+    let (panels, omitted) = chart::without_flat(panels);
+    let caption = chart::noting_omitted("Angular velocity of the block", &omitted);
+    chart::document(size, &caption, |area| chart::stacked(area, &panels))
+}
+
+/// |f| each mount transmits to the ground against time: one panel per mount, one series
+/// per response case.
+pub fn mount_forces(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
+    let cases = cases(data, "mount force traces")?;
+    let mounts = cases
+        .iter()
+        .map(|(_, c)| c.traces.mount_force_n.len())
+        .min()
+        .unwrap_or(0);
+    let panels: Vec<Panel> = (0..mounts)
+        .map(|m| {
+            let mut panel = Panel::new(format!("Mount {}", m + 1), "Time (s)", "|f| (N)");
+            for &(case, c) in &cases {
+                let (color, label) = chart::case_style(case);
+                panel.series.push(Series {
+                    label: label.into(),
+                    color,
+                    x: &c.traces.time_s,
+                    y: &c.traces.mount_force_n[m],
+                });
+            }
+            panel
+        })
+        .collect();
+    let (panels, omitted) = chart::without_flat(panels);
+    let caption = chart::noting_omitted("Force each mount transmits to the ground", &omitted);
+    chart::document(size, &caption, |area| chart::stacked(area, &panels))
 }

@@ -82,43 +82,41 @@ pub fn front(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotErro
         chart::tick(t.unbalanced.moment_n_mm)
     );
     chart::document(size, &caption, |area| {
-        let mut c = ChartBuilder::on(area)
-            .caption(&subtitle, (FONT, 14))
+        let mut entries = vec![("front (ε-constraint)".to_string(), chart::BALANCED)];
+        entries.extend(marks.iter().map(|m| (m.label.clone(), m.color)));
+        let area = chart::legend_strip(area, Some(&subtitle), &entries)?;
+        let (width, height) = area.dim_in_pixel();
+        let mut c = ChartBuilder::on(&area)
             .margin(10)
             .x_label_area_size(44)
-            .y_label_area_size(72)
+            .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1)?;
         let ticks = |v: &f64| chart::tick(*v);
         c.configure_mesh()
             .x_desc("Shaking force F̄ / unbalanced (ratio)")
             .y_desc("Shaking moment T̄ / unbalanced (ratio)")
+            .x_labels(chart::x_tick_count(width, x0, x1))
+            .y_labels(chart::y_tick_count(height))
             .x_label_formatter(&ticks)
             .y_label_formatter(&ticks)
             .bold_line_style(chart::GRID)
             .light_line_style(WHITE)
-            .label_style((FONT, 12))
-            .axis_desc_style((FONT, 13))
+            .label_style((FONT, chart::font(chart::TICK_FONT)))
+            .axis_desc_style((FONT, chart::font(chart::AXIS_FONT)))
             .draw()?;
         let color = chart::BALANCED;
         c.draw_series(LineSeries::new(
             line.clone(),
             color.stroke_width(SERIES_WIDTH),
-        ))?
-        .label("front (ε-constraint)")
-        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
+        ))?;
         c.draw_series(line.iter().map(|&p| Circle::new(p, 2, color.filled())))?;
         for m in &marks {
-            let col = m.color;
-            c.draw_series(std::iter::once(Circle::new(m.at, 6, col.stroke_width(1))))?
-                .label(m.label.clone())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.filled()));
+            c.draw_series(std::iter::once(Circle::new(
+                m.at,
+                6,
+                m.color.stroke_width(1),
+            )))?;
         }
-        c.configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(chart::MARKER)
-            .label_font((FONT, 12))
-            .draw()?;
         Ok(())
     })
 }
