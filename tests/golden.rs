@@ -20,6 +20,7 @@ const TIMING: &[&str] = &["elapsed_ms"];
 /// note of where the objective's lower bound comes from, and what the optimum traded.
 const ADDED: &[&str] = &[
     "/trade",
+    "/verification_unbalanced",
     "/balance/objective/bound",
     "/balance/objective/bound_note",
     "/comparison/balance/*/objective/bound",

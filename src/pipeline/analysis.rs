@@ -17,7 +17,11 @@ pub struct VibrationOutcome {
     pub frf: Option<(Frf, Vector3<f64>)>,
     pub critical_speeds: Option<CriticalSpeeds>,
     pub response: Option<ResponseOutcome>,
+    /// The verification on the job's masses (the balanced excitation).
     pub verification: Option<Verification>,
+    /// The same verification on the unbalanced excitation (no counterweights): a balanced
+    /// block barely moves, so its verification compares rounding noise.
+    pub verification_unbalanced: Option<Verification>,
 }
 
 /// The time response of the block to each excitation case, from rest.
@@ -117,6 +121,14 @@ pub fn analyse(
             &system,
             &discretised,
             &excitation(&d, masses),
+            revolution,
+            start,
+            v.window_s,
+        )?);
+        out.verification_unbalanced = Some(vibration::verification(
+            &system,
+            &discretised,
+            &excitation(&d, &vec![0.0; masses.len()]),
             revolution,
             start,
             v.window_s,

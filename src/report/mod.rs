@@ -124,6 +124,11 @@ pub struct ResultDocument {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(nullable = false)]
     pub verification: Option<VerificationSection>,
+    /// The same verification on the unbalanced excitation, whose velocities are not
+    /// rounding noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub verification_unbalanced: Option<VerificationSection>,
     /// `balance`: per evaluation profile, which of RMS |F| and |T| the optimum raised.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(nullable = false)]
@@ -195,6 +200,7 @@ impl ResultDocument {
             critical_speeds: None,
             response: None,
             verification: None,
+            verification_unbalanced: None,
             trade: None,
             tradeoff: None,
             mounts: None,
@@ -209,6 +215,7 @@ impl ResultDocument {
             critical_speeds: v.critical_speeds,
             response: v.response,
             verification: v.verification,
+            verification_unbalanced: v.verification_unbalanced,
             ..self
         }
     }

@@ -544,6 +544,7 @@ pub struct VibrationSections {
     pub critical_speeds: Option<CriticalSpeedsSection>,
     pub response: Option<ResponseSection>,
     pub verification: Option<VerificationSection>,
+    pub verification_unbalanced: Option<VerificationSection>,
 }
 
 impl VibrationSections {
@@ -598,6 +599,14 @@ impl VibrationSections {
                     .and_then(|v| v.rpm)
                     .expect("the canonical document resolves the verification speed");
                 VerificationSection::new(v, rpm, Case::Balanced)
+            }),
+            verification_unbalanced: outcome.verification_unbalanced.as_ref().map(|v| {
+                let rpm = analysis
+                    .verification
+                    .settings()
+                    .and_then(|v| v.rpm)
+                    .expect("the canonical document resolves the verification speed");
+                VerificationSection::new(v, rpm, Case::Unbalanced)
             }),
         }
     }
