@@ -227,6 +227,7 @@ async fn a_legacy_document_still_runs(app: &TestApp) {
                 document: LEGACY.into(),
                 idempotency_key: None,
                 request_hash: "legacy".into(),
+                name: None,
             },
             i64::MAX,
         )

@@ -240,6 +240,74 @@ async fn tenants_see_only_their_own_jobs() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn jobs_carry_a_name_that_is_stored_listed_and_searched() {
+    let s = app(|_| {}).await;
+    let quick = |name: &str| json!({"preset": "paper", "analysis": false, "sample_rate_hz": 2000, "name": name});
+    let heavy = s.submit(&quick("Heavy rockers, 5000 rpm")).await;
+    let light = s.submit(&quick("light rockers")).await;
+    let plain = s
+        .submit(&json!({"preset": "paper", "analysis": false, "sample_rate_hz": 2000}))
+        .await;
+    let record = s.job(&heavy).await;
+    assert_eq!(record["name"], json!("Heavy rockers, 5000 rpm"));
+    assert!(
+        s.job(&plain).await.get("name").is_none(),
+        "no name, no field"
+    );
+    let (_, doc) = s.get_json(&format!("/v1/jobs/{heavy}/document")).await;
+    assert_eq!(
+        doc["name"],
+        json!("Heavy rockers, 5000 rpm"),
+        "the canonical document keeps it"
+    );
+    let ids = |list: &Value| -> Vec<String> {
+        list["jobs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j["id"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let (status, list) = s.get_json("/v1/jobs?q=ROCKERS").await;
+    assert_eq!(status, 200);
+    assert_eq!(ids(&list), [light.clone(), heavy.clone()]);
+    assert_eq!(list["jobs"][1]["name"], json!("Heavy rockers, 5000 rpm"));
+    let (_, list) = s.get_json("/v1/jobs?q=5000%20rpm").await;
+    assert_eq!(ids(&list), [heavy.clone()]);
+    // Paging keeps the search.
+    let (_, first) = s.get_json("/v1/jobs?q=rockers&limit=1").await;
+    assert_eq!(ids(&first), [light.clone()]);
+    let cursor = first["next_cursor"].as_str().unwrap();
+    let (_, second) = s
+        .get_json(&format!("/v1/jobs?q=rockers&limit=1&cursor={cursor}"))
+        .await;
+    assert_eq!(ids(&second), [heavy.clone()]);
+    let (_, list) = s.get_json("/v1/jobs?q=%25").await;
+    assert_eq!(
+        ids(&list),
+        Vec::<String>::new(),
+        "a % is a character, not a wildcard"
+    );
+    // Bad names and searches name the field and the rule.
+    let (status, body) = s.post_job(&quick("   ")).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["errors"][0]["pointer"], json!("/name"), "{body}");
+    let (status, body) = s.post_job(&quick(&"n".repeat(201))).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["errors"][0]["pointer"], json!("/name"), "{body}");
+    let (status, body) = s.post_job(&json!({"preset": "paper", "name": 5})).await;
+    assert_eq!(status, 422, "{body}");
+    let r = s.fetch(&format!("/v1/jobs?q={}", "q".repeat(201))).await;
+    assert_eq!(r.problem(400, "long q")["errors"][0]["pointer"], json!("q"));
+    let r = s.fetch("/v1/jobs?q=").await;
+    assert_eq!(
+        r.problem(400, "empty q")["errors"][0]["pointer"],
+        json!("q")
+    );
+    s.shutdown().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn cancel_stops_queued_and_running_jobs() {
     let s = app(|c| c.workers = Some(1)).await;
     let running = s.submit(&long_job()).await;

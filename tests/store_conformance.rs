@@ -83,6 +83,7 @@ fn new_job(id: &str, tenant: &str) -> NewJob {
         document: format!("{{\"doc\": \"{id}\"}}"),
         idempotency_key: None,
         request_hash: format!("hash-{id}"),
+        name: None,
     }
 }
 
@@ -182,8 +183,46 @@ async fn insert_get_list_and_tenants(backend: &Backend) {
         ..ListQuery::default()
     };
     assert!(store.list(&q).await.unwrap().0.is_empty());
+    // Names: stored, listed, and searched as a substring, ASCII case ignored, with
+    // LIKE's wildcards taken literally.
+    for (id, name) in [
+        ("n1", "Heavy Rockers"),
+        ("n2", "light rockers"),
+        ("n3", "100%_done"),
+    ] {
+        let job = NewJob {
+            name: Some(name.into()),
+            ..new_job(id, "t")
+        };
+        let Inserted::Created(r) = store.insert(job, i64::MAX).await.unwrap() else {
+            panic!("{id} not created");
+        };
+        assert_eq!(r.name.as_deref(), Some(name));
+    }
+    let named = |text: &str| ListQuery {
+        tenant: "t".into(),
+        name_contains: Some(text.into()),
+        limit: 10,
+        ..ListQuery::default()
+    };
+    let ids = |page: Vec<dcr::queue::JobRecord>| page.into_iter().map(|r| r.id).collect::<Vec<_>>();
+    assert_eq!(
+        ids(store.list(&named("ROCKERS")).await.unwrap().0),
+        ["n2", "n1"]
+    );
+    assert_eq!(ids(store.list(&named("heavy")).await.unwrap().0), ["n1"]);
+    assert_eq!(ids(store.list(&named("%_")).await.unwrap().0), ["n3"]);
+    assert_eq!(
+        ids(store.list(&named("0%d")).await.unwrap().0),
+        Vec::<String>::new()
+    );
+    assert!(store.get("t", "a").await.unwrap().unwrap().name.is_none());
     let counts = store.counts().await.unwrap();
-    assert_eq!(counts.of(Status::Queued), 5);
+    assert_eq!(
+        counts.of(Status::Queued),
+        5 + 3,
+        "with the three named jobs"
+    );
     assert_eq!(counts.of(Status::Running), 1);
     // The result appears with success, and only then.
     assert!(store.result("t", "a").await.unwrap().is_none());

@@ -19,6 +19,11 @@ use utoipa::{PartialSchema, ToSchema};
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct JobDocument {
+    /// A name for the job, to find it again (`GET /v1/jobs?q=`); it changes nothing
+    /// that is computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false, schema_with = crate::input::ranges::name)]
+    pub name: Option<String>,
     #[serde(default)]
     pub kind: JobKind,
     pub engine: EngineDto,

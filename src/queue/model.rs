@@ -114,6 +114,10 @@ pub struct JobRecord {
     /// Set when a cancel was requested while running; the worker stops at its next
     /// iteration.
     pub cancel_requested: bool,
+    /// The name its document gave it, if any (`GET /v1/jobs?q=` searches it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub name: Option<String>,
     #[serde(skip)]
     pub tenant: String,
 }
@@ -129,6 +133,8 @@ pub struct NewJob {
     pub idempotency_key: Option<String>,
     /// SHA-256 of the request body, to tell a replay from a different request.
     pub request_hash: String,
+    /// The document's `name`, stored apart so the list can search it.
+    pub name: Option<String>,
 }
 
 /// A job claimed by a worker: its document and the attempt every update is fenced on.
@@ -167,6 +173,8 @@ pub struct ListQuery {
     pub tenant: String,
     pub status: Option<Status>,
     pub kind: Option<JobKind>,
+    /// Only jobs whose name contains this text, ignoring ASCII case.
+    pub name_contains: Option<String>,
     /// Jobs created strictly before this cursor (from the previous page).
     pub cursor: Option<(i64, String)>,
     pub limit: usize,

@@ -14,7 +14,8 @@
 
 use super::model::*;
 use super::row::{
-    ClaimRow, JobRow, KeyedRow, lease_expired_error, now_ms, page, record_columns, to_json,
+    ClaimRow, JobRow, KeyedRow, lease_expired_error, like_pattern, now_ms, page, record_columns,
+    to_json,
 };
 use super::store::{Counts, JobStore, Page, Release, Signal, StoreResult};
 use async_trait::async_trait;
@@ -190,8 +191,8 @@ impl JobStore for PgStore {
             .execute(&mut *tx)
             .await?;
         let inserted = sqlx::query_as::<_, JobRow>(concat!(
-            "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at)
-             SELECT $1, $2, $3, 'queued', $4, $5, $6, $7, $7
+            "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
+             SELECT $1, $2, $3, 'queued', $4, $5, $6, $7, $7, $9
              WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < $8
              ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
              RETURNING ",
@@ -205,6 +206,7 @@ impl JobStore for PgStore {
         .bind(&job.request_hash)
         .bind(now)
         .bind(max_queued)
+        .bind(&job.name)
         .fetch_optional(&mut *tx)
         .await?;
         if let Some(row) = inserted {
@@ -279,6 +281,7 @@ impl JobStore for PgStore {
             " FROM jobs
              WHERE tenant = $1 AND ($2::TEXT IS NULL OR status = $2) AND ($3::TEXT IS NULL OR kind = $3)
                AND (created_at < $4 OR (created_at = $4 AND ($5 = '' OR id < $5)))
+               AND ($7::TEXT IS NULL OR name ILIKE $7 ESCAPE '\\')
              ORDER BY created_at DESC, id DESC LIMIT $6"
         ))
         .bind(&q.tenant)
@@ -287,6 +290,7 @@ impl JobStore for PgStore {
         .bind(before_ms)
         .bind(&before_id)
         .bind(q.limit as i64 + 1)
+        .bind(q.name_contains.as_deref().map(like_pattern))
         .fetch_all(&self.pool)
         .await?;
         page(rows, q.limit)

@@ -8,7 +8,7 @@ use super::store::{Page, StoreError, StoreResult};
 macro_rules! record_columns {
     () => {
         "id, tenant, kind, status, attempt, cancel_requested, progress, error, created_at, started_at, \
-         finished_at, updated_at"
+         finished_at, updated_at, name"
     };
 }
 pub(crate) use record_columns;
@@ -28,6 +28,7 @@ pub(crate) struct JobRow {
     started_at: Option<i64>,
     finished_at: Option<i64>,
     updated_at: i64,
+    name: Option<String>,
 }
 
 /// A job's row with the hash of the request that created it, for idempotency keys.
@@ -82,6 +83,21 @@ pub(crate) fn to_json<T: serde::Serialize>(value: &T) -> String {
 }
 
 /// The error recorded on a job whose worker kept dying.
+/// A `LIKE` pattern matching names that contain `text`: its `%`, `_` and `\\` escaped
+/// (with `ESCAPE '\\'`), so a search matches the characters typed.
+pub(crate) fn like_pattern(text: &str) -> String {
+    let mut pattern = String::with_capacity(text.len() + 2);
+    pattern.push('%');
+    for c in text.chars() {
+        if matches!(c, '%' | '_' | '\\') {
+            pattern.push('\\');
+        }
+        pattern.push(c);
+    }
+    pattern.push('%');
+    pattern
+}
+
 pub(crate) fn lease_expired_error(max_attempts: i64) -> String {
     to_json(&JobError {
         code: crate::domain::ErrorCode::LeaseExpired,
@@ -110,7 +126,7 @@ impl JobRow {
             Some(p) => {
                 let mut p: JobProgress =
                     serde_json::from_str(p).map_err(|e| corrupt("progress", e))?;
-                if status != Status::Running {
+                if status != Status::Running || p.phase == Phase::Queued {
                     p.phase = implied;
                 }
                 p
@@ -130,6 +146,7 @@ impl JobRow {
             updated_at: rfc3339(self.updated_at),
             id: self.id,
             tenant: self.tenant,
+            name: self.name,
             kind: crate::domain::JobKind::parse(&self.kind)
                 .ok_or_else(|| StoreError::Corrupt(format!("kind '{}'", self.kind)))?,
             attempt: self.attempt,

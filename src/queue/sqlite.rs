@@ -4,7 +4,8 @@
 
 use super::model::*;
 use super::row::{
-    ClaimRow, JobRow, KeyedRow, lease_expired_error, now_ms, page, record_columns, to_json,
+    ClaimRow, JobRow, KeyedRow, lease_expired_error, like_pattern, now_ms, page, record_columns,
+    to_json,
 };
 use super::store::{Counts, JobStore, Page, Release, StoreError, StoreResult, StoredResult};
 use async_trait::async_trait;
@@ -121,8 +122,8 @@ impl JobStore for SqliteStore {
         // One statement, so the queue-depth check and the insert are atomic under
         // SQLite's write lock.
         let inserted = sqlx::query_as::<_, JobRow>(concat!(
-            "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at)
-             SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7
+            "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
+             SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7, ?9
              WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?8
              ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
              RETURNING ",
@@ -136,6 +137,7 @@ impl JobStore for SqliteStore {
         .bind(&job.request_hash)
         .bind(now)
         .bind(max_queued)
+        .bind(&job.name)
         .fetch_optional(&self.pool)
         .await?;
         if let Some(row) = inserted {
@@ -215,6 +217,7 @@ impl JobStore for SqliteStore {
             " FROM jobs
              WHERE tenant = ?1 AND (?2 IS NULL OR status = ?2) AND (?3 IS NULL OR kind = ?3)
                AND (created_at < ?4 OR (created_at = ?4 AND (?5 = '' OR id < ?5)))
+               AND (?7 IS NULL OR name LIKE ?7 ESCAPE '\\')
              ORDER BY created_at DESC, id DESC LIMIT ?6"
         ))
         .bind(&q.tenant)
@@ -223,6 +226,7 @@ impl JobStore for SqliteStore {
         .bind(before_ms)
         .bind(&before_id)
         .bind(q.limit as i64 + 1)
+        .bind(q.name_contains.as_deref().map(like_pattern))
         .fetch_all(&self.pool)
         .await?;
         page(rows, q.limit)

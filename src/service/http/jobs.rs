@@ -59,6 +59,10 @@ pub struct ListParams {
     /// Page size, 1…200 (default 50).
     #[param(minimum = 1, maximum = 200)]
     pub limit: Option<i64>,
+    /// Only jobs whose `name` contains this text (ASCII letters in any case), 1–200
+    /// characters.
+    #[param(min_length = 1, max_length = 200)]
+    pub q: Option<String>,
 }
 
 /// 1–255 printable ASCII characters, not all spaces: the header's pattern in the OpenAPI
@@ -162,6 +166,7 @@ pub async fn submit(
                 document: serde_json::to_string(&job.document).expect("job documents serialise"),
                 idempotency_key: key,
                 request_hash,
+                name: job.document.name.clone(),
             };
             state
                 .runtime
@@ -480,7 +485,7 @@ pub async fn cancel(
     Ok((StatusCode::ACCEPTED, Json(record)).into_response())
 }
 
-/// Jobs of the caller, newest first, filtered by status and kind.
+/// Jobs of the caller, newest first, filtered by status, kind and name.
 #[utoipa::path(
     get, path = "/v1/jobs", tag = "jobs",
     params(ListParams),
@@ -537,10 +542,24 @@ pub async fn list(
             )
         })?),
     };
+    let name_contains = match p.q {
+        None => None,
+        Some(q) if q.is_empty() || q.chars().count() > crate::input::ranges::MAX_NAME_CHARS => {
+            return Err(ApiError::bad_parameter(
+                "q",
+                format!(
+                    "must be 1–{} characters",
+                    crate::input::ranges::MAX_NAME_CHARS
+                ),
+            ));
+        }
+        Some(q) => Some(q),
+    };
     let query = ListQuery {
         tenant,
         status,
         kind,
+        name_contains,
         cursor,
         limit: limit as usize,
     };
