@@ -2,7 +2,7 @@
 // against a running `dcr serve` at $DCR_URL (scripts/e2e.sh starts one).
 import { after, before, describe, it } from 'node:test';
 import assert from 'node:assert/strict';
-import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
 import { chromium } from 'playwright-core';
@@ -17,19 +17,28 @@ const ARGS = [
 ];
 const RESULT_TABLES = [
   'counterweights', 'objective', 'rms', 'comparison', 'modes', 'frf',
-  'critical', 'safe-bands', 'response', 'verification',
+  'critical', 'safe-bands', 'response', 'angular', 'mount-forces', 'verification',
+  'verification-unbalanced',
 ];
+// For work on the page itself: with DCR_E2E_WEB=path/to/web, the page's files come from
+// that directory instead of the server's binary (the API is still the server's).
+const WEB = process.env.DCR_E2E_WEB;
+const DESKTOP = { width: 1360, height: 900 };
+const PHONE = { width: 390, height: 844 };
 
 let profile;
 let context;
 let page;
 const pageErrors = [];
+/** Job ids by what the test submitted. */
+const jobs = {};
 
-/** Body rows of a result table with the numbers in their cells. */
+/** Body rows of a result table: the row header, the cells' text and their numbers. */
 async function tableRows(name) {
   return page.$$eval(`table[data-table="${name}"] tbody tr`, (rows) => rows.map((tr) => ({
     head: tr.querySelector('th') ? tr.querySelector('th').textContent : '',
-    numbers: [...tr.querySelectorAll('td')].map((td) => Number(td.textContent)).filter(Number.isFinite),
+    texts: [...tr.querySelectorAll('td')].map((td) => td.textContent),
+    numbers: [...tr.querySelectorAll('td')].filter((td) => td.dataset.value !== undefined).map((td) => Number(td.dataset.value)),
   })));
 }
 
@@ -37,13 +46,40 @@ async function jsonDocument() {
   return JSON.parse(await page.inputValue('#json'));
 }
 
-async function submitAndWaitFinished(status, timeout = 60_000) {
-  await page.click('#submit');
+async function waitFinished(status, timeout = 90_000) {
   await page.waitForFunction(
     (want) => document.querySelector('#run-status').textContent === want,
     status,
     { timeout },
   );
+}
+
+/** Submits from the form and waits for the job to end in `status`; its id. */
+async function submitAndWaitFinished(status, timeout = 90_000) {
+  const previous = await page.textContent('#run-id');
+  await page.click('#submit');
+  await page.waitForFunction((old) => {
+    const id = document.querySelector('#run-id').textContent;
+    return id && id !== old;
+  }, previous);
+  await waitFinished(status, timeout);
+  return (await page.textContent('#run-id')).split(' · ').pop();
+}
+
+async function plotsDone() {
+  await page.waitForFunction(() => ['done', 'unavailable', 'error'].includes(document.querySelector('#plots').dataset.state));
+  return page.$eval('#plots', (el) => el.dataset.state);
+}
+
+/** The text of a file the page offers when `selector` is clicked. */
+async function downloaded(selector) {
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click(selector)]);
+  return readFileSync(await download.path(), 'utf8');
+}
+
+async function resetForm() {
+  await page.click('#reset');
+  await page.waitForFunction(() => document.querySelector('#cw-rows').children.length === 4);
 }
 
 describe('portal page', () => {
@@ -54,9 +90,21 @@ describe('portal page', () => {
       executablePath: CHROMIUM,
       headless: true,
       args: ARGS,
-      viewport: { width: 1360, height: 900 },
+      viewport: DESKTOP,
+      acceptDownloads: true,
     });
     page = context.pages()[0] || (await context.newPage());
+    if (WEB) {
+      const types = { html: 'text/html', js: 'text/javascript', css: 'text/css', svg: 'image/svg+xml' };
+      await context.route((url) => url.pathname === '/' || url.pathname.startsWith('/portal/'), async (route) => {
+        const { pathname } = new URL(route.request().url());
+        const file = pathname === '/' ? 'index.html' : pathname.slice('/portal/'.length);
+        const response = await route.fetch();
+        const headers = { ...response.headers(), 'content-type': types[file.split('.').pop()] };
+        delete headers.etag;
+        await route.fulfill({ status: 200, headers, body: readFileSync(join(WEB, file)) });
+      });
+    }
     page.on('pageerror', (e) => pageErrors.push(e.message));
     page.on('console', (m) => {
       if (/Content[- ]Security[- ]Policy/i.test(m.text())) pageErrors.push(m.text());
@@ -78,18 +126,43 @@ describe('portal page', () => {
     assert.equal(doc.counterweights.length, 4);
     assert.equal(doc.mechanism.crank_mm, 141.4);
     assert.equal(await page.locator('#cw-rows tr').count(), 4);
+    assert.equal(await page.locator('#mount-rows tr').count(), 4, 'one row per mount');
     assert.equal(await page.inputValue('[data-pointer="/counterweights/1/max_kg"]'), '10');
     assert.equal(await page.inputValue('[data-pointer="/speeds/cs/rpm"]'), '2000');
+    assert.equal(await page.inputValue('[data-pointer="/engine/mounts/0/stiffness_n_per_mm/1"]'), '1900');
     for (const analysis of ['modal', 'frf', 'critical_speeds', 'response', 'verification']) {
       assert.ok(await page.isChecked(`[data-pointer="/analysis/${analysis}"]`), analysis);
     }
   });
 
-  it('submits the preset job, follows it to success and shows the result tables', { timeout: 120_000 }, async () => {
+  it('fits a phone: the page is as wide as the screen and Submit takes the tap', async () => {
+    await page.setViewportSize(PHONE);
+    const widths = await page.evaluate(() => ({
+      doc: document.documentElement.scrollWidth, body: document.body.scrollWidth, view: window.innerWidth,
+    }));
+    assert.equal(widths.view, PHONE.width);
+    assert.equal(widths.doc, PHONE.width, `document width ${widths.doc} on a ${PHONE.width} px screen`);
+    assert.equal(widths.body, PHONE.width);
+    await page.locator('#submit').scrollIntoViewIfNeeded();
+    const hit = await page.$eval('#submit', (b) => {
+      const r = b.getBoundingClientRect();
+      const at = document.elementFromPoint(r.left + r.width / 2, r.top + r.height / 2);
+      return { id: at && (at.closest('button') || at).id, width: r.width, height: r.height };
+    });
+    assert.equal(hit.id, 'submit', 'the centre of Submit is Submit');
+    assert.ok(hit.height >= 40, `Submit is ${hit.height} px high`);
+    await page.screenshot({ path: join(SHOTS, 'portal-phone.png'), fullPage: true });
+  });
+
+  it('submits a balance job from the form (phone width) and shows every table of the result', { timeout: 150_000 }, async () => {
     await page.check('[data-pointer="/balance/compare"]');
     assert.equal((await jsonDocument()).balance.compare, true, 'the form edits the JSON');
-    await submitAndWaitFinished('succeeded');
+    await page.fill('[data-pointer="/name"]', 'e2e balance');
+    jobs.balance = await submitAndWaitFinished('succeeded');
     await page.waitForSelector('#results:not([hidden]) table[data-table="rms"]');
+    assert.equal(await page.evaluate(() => document.documentElement.scrollWidth), PHONE.width, 'the result fits the phone too');
+    await page.screenshot({ path: join(SHOTS, 'portal-phone-result.png'), fullPage: true });
+    await page.setViewportSize(DESKTOP);
     for (const name of RESULT_TABLES) {
       const rows = await tableRows(name);
       assert.ok(rows.length > 0, `table ${name} has rows`);
@@ -98,38 +171,82 @@ describe('portal page', () => {
         assert.ok(row.numbers.length > 0, `table ${name}, row ${row.head}: numbers`);
       }
     }
-    assert.equal((await tableRows('rms')).length, 8, 'Fx Fy Fz F Tx Ty Tz T');
+    const rms = await tableRows('rms');
+    assert.equal(rms.length, 8, 'Fx Fy Fz F Tx Ty Tz T');
     assert.equal((await tableRows('modes')).length, 6, 'six modes');
     assert.equal((await tableRows('frf')).length, 6, 'Table 5 matches every mode');
-    const fx = (await tableRows('rms')).find((r) => r.head.startsWith('Fx'));
-    assert.ok(fx.numbers[2] > 90, `Fx is reduced by more than 90 % on CS: ${fx.numbers}`);
+    const fx = rms.find((r) => r.head.startsWith('Fx'));
+    assert.match(fx.texts[2], /^fell (99\.\d\d|100\.00) %$/, `Fx fell on CS: ${fx.texts}`);
+    // The moment rose with the default objective: said in words, with what it traded.
+    const t = rms.find((r) => r.head.startsWith('T ('));
+    assert.match(t.texts[5], /^rose \d+\.\d\d %$/, `|T| rose on VS: ${t.texts}`);
+    assert.ok(!rms.some((r) => r.texts.some((x) => /^−?\d.*%$/.test(x) && !/^(fell|rose)/.test(x))), 'no bare percentage in Table 4');
+    assert.match(await page.textContent('[data-note="trade"]'), /traded.*force fell.*moment rose/s);
+    assert.equal(await page.locator('[data-note="trade"] button').count(), 1, 'a way to the trade-off view');
+    // Noise is not a finding: Table 3 differences of forces balanced to rounding are ≈ 0.
+    const cmp = await tableRows('comparison');
+    const f = cmp.find((r) => r.head.startsWith('F ('));
+    assert.ok(f.texts.includes('≈ 0'), `Table 3 |F|: ${f.texts}`);
+    for (const row of cmp) for (const text of row.texts) {
+      const pct = /^(−?[\d\u202f]+\.\d\d) %$/.exec(text);
+      if (pct) assert.ok(Math.abs(Number(pct[1].replace(/\u202f/g, '').replace('−', '-'))) < 500, `Table 3 ${row.head}: ${text}`);
+    }
+    // The verification runs on the unbalanced excitation too, where it checks something;
+    // on the balanced one, whose velocities are rounding noise, it shows ≈ 0.
+    const unbalancedCheck = await tableRows('verification-unbalanced');
+    assert.ok(unbalancedCheck[0].numbers[0] > 1, `time-domain RMS x, unbalanced: ${unbalancedCheck[0].numbers}`);
+    assert.ok(Math.abs(unbalancedCheck[0].numbers[2]) < 1, `agreement within 1 %: ${unbalancedCheck[0].numbers}`);
+    const balancedCheck = await tableRows('verification');
+    assert.deepEqual(balancedCheck[0].texts, ['≈ 0', '≈ 0', '≈ 0'], 'noise, not a finding');
+    // The response shows the angular velocity and the mount forces, not only translations.
+    const angular = await tableRows('angular');
+    assert.deepEqual(angular.map((r) => r.head), ['unbalanced', 'balanced', 'CS-balanced']);
+    assert.ok(angular[0].numbers[2] > 0.1, `θz unbalanced ${angular[0].numbers}`);
+    const mounts = await tableRows('mount-forces');
+    assert.ok(mounts[0].numbers[0] > 1000, `mount 1 force unbalanced ${mounts[0].numbers}`);
+    // The objective says what it is measured in.
+    assert.match(await page.textContent('table[data-table="objective"] caption'), /ratio to the unbalanced/);
     assert.equal(await page.$eval('#run-progress', (p) => p.value), 1);
-
-    const id = await page.textContent('#run-id');
     const listed = page.locator('#job-list li.current .status');
     await listed.waitFor();
-    assert.equal(await listed.textContent(), 'succeeded', `job ${id} is listed as succeeded`);
+    assert.equal(await listed.textContent(), 'succeeded', `job ${jobs.balance} is listed as succeeded`);
+    assert.equal(await page.textContent('#job-list li.current .name'), 'e2e balance');
+    assert.match(await page.textContent('#job-list li.current .when'), /\d{4}/, 'the list shows the date');
+    assert.equal(new URL(page.url()).searchParams.get('job'), jobs.balance, 'the address names the job');
   });
 
-  it('shows every plot of the job', { timeout: 60_000 }, async () => {
-    const spec = await (await fetch(`${BASE}/openapi.json`)).json();
-    const plotsServed = Object.keys(spec.paths).some((p) => p.startsWith('/v1/jobs/{id}/plots'));
-    await page.waitForFunction(() => ['done', 'unavailable', 'error'].includes(document.querySelector('#plots').dataset.state));
-    const state = await page.$eval('#plots', (el) => el.dataset.state);
-    if (!plotsServed) {
-      assert.equal(state, 'unavailable', 'without plot endpoints the page says so');
-      assert.match(await page.textContent('#plots-note'), /not available/);
-      return;
-    }
-    assert.equal(state, 'done', `the server documents /v1/jobs/{id}/plots but the page could not list the plots: ${await page.textContent('#plots-note')}`);
+  it('shows every plot of the job, each downloadable as SVG', { timeout: 60_000 }, async () => {
+    assert.equal(await plotsDone(), 'done', await page.textContent('#plots-note'));
     const images = await page.$$eval('#plots img', (imgs) => imgs.map((img) => ({
-      name: img.dataset.plot, complete: img.complete, width: img.naturalWidth,
+      name: img.dataset.plot, complete: img.complete, width: img.naturalWidth, shown: img.clientWidth,
     })));
     assert.ok(images.length > 0, 'the job has plots');
-    for (const img of images) assert.ok(img.complete && img.width > 0, `plot ${img.name} loaded`);
+    for (const img of images) {
+      assert.ok(img.complete && img.width > 0, `plot ${img.name} loaded`);
+      assert.ok(Math.abs(img.width - img.shown) <= 40, `plot ${img.name} drawn at ${img.width} px, shown at ${img.shown} px`);
+    }
+    for (const name of ['angular_velocity', 'mount_forces']) assert.ok(images.some((i) => i.name === name), name);
+    for (const name of ['forces', 'moments', 'campbell', 'modes']) {
+      await page.locator(`figure:has(img[data-plot="${name}"])`).screenshot({ path: join(SHOTS, `plot-${name}.png`) });
+    }
+    const svg = await downloaded('a[data-svg="forces"]');
+    const parsed = await page.evaluate((text) => {
+      const doc = new DOMParser().parseFromString(text, 'image/svg+xml');
+      return { root: doc.documentElement.nodeName, error: doc.querySelector('parsererror') !== null, lines: doc.querySelectorAll('polyline').length };
+    }, svg);
+    assert.deepEqual([parsed.root, parsed.error], ['svg', false]);
+    assert.ok(parsed.lines > 0);
   });
 
-  it('saves a screenshot of the result', async () => {
+  it('downloads the result as JSON and a table as CSV', async () => {
+    const result = JSON.parse(await downloaded('#download-json'));
+    assert.equal(result.kind, 'balance');
+    assert.ok(result.rms.vs.F.reduction_pct > 90);
+    const csv = (await downloaded('button[data-csv="rms"]')).trim().split('\n').map((l) => l.split(','));
+    assert.deepEqual(csv[0].slice(0, 4), ['Component', 'Unbalanced', 'Balanced', 'Change']);
+    assert.equal(csv.length, 9, 'a header and eight components');
+    const fx = csv.find((row) => row[0].startsWith('Fx'));
+    assert.ok(Math.abs(Number(fx[1]) - result.rms.cs.Fx.unbalanced) < 1e-9 * result.rms.cs.Fx.unbalanced, `the CSV has the raw number: ${fx}`);
     await page.screenshot({ path: join(SHOTS, 'portal.png'), fullPage: true });
   });
 
@@ -140,34 +257,179 @@ describe('portal page', () => {
     await page.fill('#json', JSON.stringify(doc, null, 2));
     assert.equal(await page.inputValue('[data-pointer="/speeds/cs/rpm"]'), '2500');
     assert.equal(await page.locator('#cw-rows tr').count(), 3);
-    await page.click('#reset');
-    assert.equal(await page.locator('#cw-rows tr').count(), 4);
+    await resetForm();
   });
 
-  it('shows a rejected value next to its field, and the rest under the JSON editor', { timeout: 60_000 }, async () => {
-    const max = page.locator('[data-pointer="/counterweights/0/max_kg"]');
-    await max.fill('0.001');
-    assert.equal((await jsonDocument()).counterweights[0].max_kg, 0.001);
+  it('checks the bounds before submitting and marks only the field edited', async () => {
+    const posts = [];
+    const record = (request) => {
+      if (request.method() === 'POST' && new URL(request.url()).pathname === '/v1/jobs') posts.push(request.url());
+    };
+    page.on('request', record);
+    await page.fill('[data-pointer="/counterweights/0/max_kg"]', '1');
+    await page.fill('[data-pointer="/counterweights/0/min_kg"]', '5');
     await page.click('#submit');
-    const note = page.locator('#cw-rows tr:first-child td:has([data-pointer="/counterweights/0/max_kg"]) .field-error');
-    await note.first().waitFor();
-    assert.match(await note.first().textContent(), /min_kg <= max_kg/);
-    assert.equal(await max.getAttribute('aria-invalid'), 'true');
+    const min = page.locator('[data-pointer="/counterweights/0/min_kg"]');
+    await page.waitForFunction(() => document.querySelector('[data-pointer="/counterweights/0/min_kg"]').getAttribute('aria-invalid') === 'true');
+    const marked = await page.$$eval('[aria-invalid="true"]', (els) => els.map((e) => e.dataset.pointer));
+    assert.deepEqual(marked, ['/counterweights/0/min_kg'], 'only the edited field');
+    const note = await page.textContent('#cw-rows tr:first-child td:has([data-pointer="/counterweights/0/min_kg"]) .field-error');
+    assert.match(note, /min ≤ initial ≤ max; here min 5 kg, initial 2 kg, max 1 kg/);
+    assert.doesNotMatch(note, /_kg|<=/, 'no JSON-speak');
     await page.locator('fieldset:has(#cw-rows)').screenshot({ path: join(SHOTS, 'portal-errors.png') });
+    assert.deepEqual(posts, [], 'nothing was sent');
+    page.off('request', record);
+    await min.fill('0.01');
+    assert.equal(await min.getAttribute('aria-invalid'), null, 'editing clears the error');
+    await resetForm();
+  });
+
+  it('marks exactly the field a 422 names, in words, and lists the rest under the JSON editor', { timeout: 60_000 }, async () => {
+    const x = page.locator('[data-pointer="/engine/mounts/2/position_mm/0"]');
+    await x.fill('5e7');
+    const [response] = await Promise.all([
+      page.waitForResponse((r) => r.request().method() === 'POST' && new URL(r.url()).pathname === '/v1/jobs'),
+      page.click('#submit'),
+    ]);
+    assert.equal(response.status(), 422);
+    await page.waitForSelector('[aria-invalid="true"]');
+    const marked = await page.$$eval('[aria-invalid="true"]', (els) => els.map((e) => e.dataset.pointer));
+    assert.deepEqual(marked, ['/engine/mounts/2/position_mm/0']);
+    const note = await page.textContent('#mount-rows tr:nth-child(3) .field-error');
+    assert.doesNotMatch(note, /<=|>=/, `in words: ${note}`);
+    assert.ok(await page.isHidden('#banner'), 'a 422 is not a banner error');
 
     const doc = await jsonDocument();
-    doc.counterweights[0].max_kg = 10;
+    doc.engine.mounts[2].position_mm[0] = -400;
     doc.no_such_field = 1;
     await page.fill('#json', JSON.stringify(doc));
-    assert.equal(await max.getAttribute('aria-invalid'), null, 'editing clears the old errors');
+    assert.equal(await x.getAttribute('aria-invalid'), null, 'editing clears the old errors');
     await page.click('#submit');
     await page.locator('#json-errors li').first().waitFor();
     assert.match(await page.textContent('#json-errors'), /\/no_such_field.*unknown field/);
-    assert.ok(await page.isHidden('#banner'), 'a 422 is not a banner error');
+    await resetForm();
   });
 
-  it('follows a long job live and cancels it', { timeout: 90_000 }, async () => {
-    await page.click('#reset');
+  it('submits an analyze job from the form', { timeout: 120_000 }, async () => {
+    await page.selectOption('[data-pointer="/kind"]', 'analyze');
+    assert.equal((await jsonDocument()).kind, 'analyze');
+    assert.ok(await page.isDisabled('#balance-group input[data-pointer="/balance/seed"]'), 'balancing settings are off');
+    await page.fill('[data-pointer="/counterweights/0/mass_kg"]', '0.5');
+    await page.fill('[data-pointer="/speeds/cs/rpm"]', '2500');
+    await page.fill('[data-pointer="/name"]', 'e2e analyze 2500 rpm');
+    jobs.analyze = await submitAndWaitFinished('succeeded');
+    await page.waitForSelector('#results:not([hidden]) table[data-table="modes"]');
+    const masses = await tableRows('counterweights');
+    assert.equal(masses[0].numbers[0], 0.5);
+    assert.equal(await page.locator('table[data-table="objective"]').count(), 0, 'no optimisation');
+  });
+
+  it('restores a past job and its own inputs from its address after a reload', { timeout: 60_000 }, async () => {
+    await resetForm();
+    assert.equal(await page.inputValue('[data-pointer="/speeds/cs/rpm"]'), '2000', 'the form is back at the preset');
+    await page.goto(`${BASE}/?job=${jobs.analyze}`);
+    await page.reload();
+    await page.waitForSelector('form[data-ready="true"]');
+    await page.waitForSelector('#results:not([hidden]) table[data-table="modes"]');
+    assert.equal(await page.inputValue('[data-pointer="/speeds/cs/rpm"]'), '2500', 'the job\'s own CS speed');
+    assert.equal(await page.inputValue('[data-pointer="/kind"]'), 'analyze');
+    assert.equal(await page.inputValue('[data-pointer="/counterweights/0/mass_kg"]'), '0.5');
+    assert.equal(await page.inputValue('[data-pointer="/name"]'), 'e2e analyze 2500 rpm');
+    assert.match(await page.textContent('#shown-inputs'), new RegExp(`inputs of job .*${jobs.analyze.slice(0, 8)}`));
+    assert.ok((await page.textContent('#run-id')).includes(jobs.analyze));
+    // Clicking another job in the list shows its inputs and puts it in the address.
+    await page.click(`#job-list li[data-id="${jobs.balance}"] button.job`);
+    await page.waitForFunction((id) => new URL(window.location.href).searchParams.get('job') === id, jobs.balance);
+    await page.waitForFunction(() => document.querySelector('[data-pointer="/speeds/cs/rpm"]').value === '2000');
+    assert.equal(await page.inputValue('[data-pointer="/kind"]'), 'balance');
+    assert.ok(await page.isChecked('[data-pointer="/balance/compare"]'));
+  });
+
+  it('finds jobs by name', async () => {
+    await page.fill('#job-search', 'analyze 2500');
+    await page.press('#job-search', 'Enter');
+    await page.waitForFunction(() => document.querySelectorAll('#job-list li').length === 1);
+    assert.equal(await page.getAttribute('#job-list li', 'data-id'), jobs.analyze);
+    await page.fill('#job-search', '');
+    await page.press('#job-search', 'Enter');
+    await page.waitForFunction(() => document.querySelectorAll('#job-list li').length >= 2);
+  });
+
+  it('compares two jobs side by side', { timeout: 60_000 }, async () => {
+    await page.check(`#job-list li[data-id="${jobs.balance}"] .pick-compare input`);
+    await page.check(`#job-list li[data-id="${jobs.analyze}"] .pick-compare input`);
+    await page.click('#compare-selected');
+    await page.waitForSelector('#compare:not([hidden]) table[data-table="compare-rms"]');
+    const rms = await page.$$eval('table[data-table="compare-rms"] tbody tr', (rows) => rows.length);
+    assert.equal(rms, 16, 'eight components on each profile');
+    const masses = await page.$$eval('table[data-table="compare-counterweights"] tbody tr', (rows) => rows.map((tr) => tr.querySelectorAll('td').length));
+    assert.deepEqual(masses, [3, 3, 3, 3], 'A, B and their difference per counterweight');
+    assert.equal(await page.locator('table[data-table="compare-modes"] tbody tr').count(), 6);
+    const url = new URL(page.url());
+    assert.equal(url.searchParams.get('compare').split(',').length, 2);
+    await page.locator('#compare').screenshot({ path: join(SHOTS, 'portal-compare.png') });
+    await page.click('#compare-close');
+    assert.ok(await page.isHidden('#compare'));
+  });
+
+  it('submits a tradeoff job, shows its front and submits a point as an analyze job', { timeout: 150_000 }, async () => {
+    await resetForm();
+    await page.selectOption('[data-pointer="/kind"]', 'tradeoff');
+    assert.ok(await page.isVisible('#tradeoff-group'));
+    await page.fill('[data-pointer="/tradeoff/points"]', '7');
+    const doc = await jsonDocument();
+    assert.deepEqual(doc.tradeoff, { mode: 'vs', metric: 'rms', points: 7 });
+    jobs.tradeoff = await submitAndWaitFinished('succeeded');
+    await page.waitForSelector('#results:not([hidden]) table[data-table="tradeoff"]');
+    const front = await tableRows('tradeoff');
+    assert.equal(front.length, 7);
+    assert.ok(front.some((r) => /knee/.test(r.head)));
+    await page.click('table[data-table="tradeoff"] tbody tr:nth-child(3)');
+    await page.waitForSelector('table[data-table="tradeoff-design"]');
+    assert.equal((await tableRows('tradeoff-design')).length, 4, 'the point\'s four counterweights');
+    await page.screenshot({ path: join(SHOTS, 'portal-tradeoff.png'), fullPage: true });
+    const point = (await tableRows('tradeoff-design')).map((r) => r.numbers[0]);
+    await page.click('#tradeoff-point button.primary');
+    await waitFinished('succeeded');
+    await page.waitForSelector('#results:not([hidden]) table[data-table="counterweights"]');
+    const used = (await tableRows('counterweights')).map((r) => r.numbers[0]);
+    assert.deepEqual(used, point, 'the analyze job runs the point\'s masses');
+    assert.equal((await jsonDocument()).kind, 'analyze');
+  });
+
+  it('submits a mounts job and shows its variables, terms and both designs', { timeout: 150_000 }, async () => {
+    await resetForm();
+    await page.selectOption('[data-pointer="/kind"]', 'mounts');
+    assert.ok(await page.isVisible('#mounts-group'));
+    assert.equal(await page.locator('#var-rows tr').count(), 1, 'the example design variable');
+    await page.fill('[data-pointer="/mounts_design/max_iters"]', '20');
+    jobs.mounts = await submitAndWaitFinished('succeeded');
+    await page.waitForSelector('#results:not([hidden]) table[data-table="mount-variables"]');
+    assert.equal((await tableRows('mount-variables')).length, 1);
+    assert.ok((await tableRows('mount-terms')).length >= 2, 'frequency window and transmitted force');
+    for (const which of ['initial', 'optimised']) {
+      assert.equal((await tableRows(`mount-modes-${which}`)).length, 6, `${which} modes`);
+    }
+    await page.screenshot({ path: join(SHOTS, 'portal-mounts.png'), fullPage: true });
+  });
+
+  it('pages through the job list beyond twenty', { timeout: 60_000 }, async () => {
+    const quick = { preset: 'paper', analysis: false, sample_rate_hz: 2000, name: 'paging' };
+    await Promise.all(Array.from({ length: 21 }, () => fetch(`${BASE}/v1/jobs`, {
+      method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(quick),
+    })));
+    await page.click('#jobs-refresh');
+    await page.waitForFunction(() => document.querySelectorAll('#job-list li').length === 20);
+    assert.ok(await page.isVisible('#jobs-more'));
+    await page.click('#jobs-more');
+    await page.waitForFunction(() => document.querySelectorAll('#job-list li').length > 20);
+    const ids = await page.$$eval('#job-list li', (lis) => lis.map((li) => li.dataset.id));
+    assert.equal(new Set(ids).size, ids.length, 'no job twice');
+    assert.ok(ids.includes(jobs.balance), 'the oldest jobs are on the second page');
+  });
+
+  it('follows a long job live with a time estimate and cancels it', { timeout: 90_000 }, async () => {
+    await resetForm();
     const doc = await jsonDocument();
     doc.balance = { solver: 'particle_swarm', swarm_size: 1000, max_iters: 100000, tolerance: 0, polish: false };
     doc.analysis = false;
@@ -178,6 +440,7 @@ describe('portal page', () => {
     // About 1000 swarm iterations a second: the bar moves within a few seconds.
     await page.waitForFunction(() => document.querySelector('#run-progress').value > 0.001);
     assert.match(await page.textContent('#run-detail'), /iteration [1-9]\d* of at most 100000/);
+    await page.waitForFunction(() => /about .* left/.test(document.querySelector('#run-detail').textContent), null, { timeout: 30_000 });
     assert.equal(await page.textContent('#run-status'), 'running');
     await page.click('#run-cancel');
     await page.waitForFunction(() => document.querySelector('#run-status').textContent === 'cancelled', null, { timeout: 60_000 });
@@ -194,13 +457,13 @@ describe('portal page', () => {
     await page.fill('#token', 'e2e-token');
     await page.click('#token-form button[type="submit"]');
     assert.equal(await page.evaluate(() => localStorage.getItem('dcr.token')), 'e2e-token');
-    await page.click('#reset');
+    await resetForm();
     await page.uncheck('[data-pointer="/analysis/response"]');
     assert.equal((await jsonDocument()).analysis.response, false);
     await submitAndWaitFinished('succeeded');
     await page.waitForSelector('#results:not([hidden]) table[data-table="modes"]');
     assert.equal(await page.locator('table[data-table="response"]').count(), 0, 'the switched-off analysis has no table');
-    await page.waitForFunction(() => ['done', 'unavailable', 'error'].includes(document.querySelector('#plots').dataset.state));
+    await plotsDone();
     const blobs = await page.$$eval('#plots img', (imgs) => imgs.map((img) => img.src));
     for (const src of blobs) assert.match(src, /^blob:/, 'plots fetched with the token');
     page.off('request', record);

@@ -7,11 +7,13 @@ mod support;
 
 use support::TestApp;
 
-const ASSETS: [(&str, &str); 6] = [
+const ASSETS: [(&str, &str); 8] = [
     ("/", "text/html"),
     ("/portal/app.js", "text/javascript"),
     ("/portal/api.js", "text/javascript"),
     ("/portal/results.js", "text/javascript"),
+    ("/portal/format.js", "text/javascript"),
+    ("/portal/compare.js", "text/javascript"),
     ("/portal/app.css", "text/css"),
     ("/portal/icon.svg", "image/svg+xml"),
 ];

@@ -1,24 +1,34 @@
-// The dcr design portal: edit a job (form + JSON), submit it, follow it, show its result.
+// The dcr design portal: edit a job (form + JSON), check it, submit it, follow it, show its
+// result and its inputs; past jobs by URL, by name and side by side.
 // Plain JavaScript modules, no build step; it talks only to this server's API.
 import { ApiError, TOKEN_KEY, call, callJson, jobPath, token } from './api.js';
-import { fmt, renderPlots, resultSections } from './results.js';
+import { fmt } from './format.js';
+import { renderPlots, resultSections } from './results.js';
+import { compareSections } from './compare.js';
 
 const FINISHED = new Set(['succeeded', 'failed', 'cancelled']);
 const ANALYSES = ['modal', 'frf', 'critical_speeds', 'response', 'verification'];
+const PAGE = 20;
 const CW_FIELDS = [
   { key: 'name', label: 'name', kind: 'text' },
   { key: 'mechanism', label: 'mechanism', kind: 'int-enum', options: [1, 2] },
   { key: 'link', label: 'link', kind: 'enum', options: ['crank', 'coupler', 'rocker'] },
-  { key: 'radius_mm', label: 'radius (mm)', kind: 'number' },
-  { key: 'angle_deg', label: 'angle (°)', kind: 'number' },
-  { key: 'min_kg', label: 'min (kg)', kind: 'number' },
-  { key: 'initial_kg', label: 'initial (kg)', kind: 'number' },
-  { key: 'max_kg', label: 'max (kg)', kind: 'number' },
-  { key: 'mass_kg', label: 'mass for analyze (kg)', kind: 'number', optional: true },
+  { key: 'radius_mm', label: 'radius (mm)', kind: 'number', unit: 'mm' },
+  { key: 'angle_deg', label: 'angle (°)', kind: 'number', unit: '°' },
+  { key: 'min_kg', label: 'min (kg)', kind: 'number', unit: 'kg', min: 0 },
+  { key: 'initial_kg', label: 'initial (kg)', kind: 'number', unit: 'kg', min: 0 },
+  { key: 'max_kg', label: 'max (kg)', kind: 'number', unit: 'kg', min: 0 },
+  { key: 'mass_kg', label: 'mass for analyze (kg)', kind: 'number', unit: 'kg', optional: true, min: 0 },
+];
+/** The mount fields the form edits: three components of three vectors. */
+const MOUNT_FIELDS = [
+  ['position_mm', 'x', 0], ['position_mm', 'y', 1], ['position_mm', 'z', 2],
+  ['stiffness_n_per_mm', 'kx', 0, 0], ['stiffness_n_per_mm', 'ky', 1, 0], ['stiffness_n_per_mm', 'kz', 2, 0],
+  ['damping_n_s_per_mm', 'cx', 0, 0], ['damping_n_s_per_mm', 'cy', 1, 0], ['damping_n_s_per_mm', 'cz', 2, 0],
 ];
 
-/** The settings `dcr` applies when a field is absent (src/model/wire.rs), written out so
- *  the form shows them; the preset supplies the model itself. */
+/** The settings `dcr` applies when a field is absent, written out so the form shows them;
+ *  the preset supplies the model itself. */
 const DEFAULTS = {
   kind: 'balance',
   balance: {
@@ -36,6 +46,32 @@ const DEFAULTS = {
   max_points: 500,
 };
 
+/** What a kind needs beyond the common document, added when the kind is chosen. */
+const KIND_SECTIONS = {
+  tradeoff: () => ({ tradeoff: { mode: 'vs', metric: 'rms', points: 21 } }),
+  mounts: () => ({
+    mounts_design: {
+      variables: [{
+        pointer: '/engine/mounts/0/stiffness_n_per_mm/1',
+        min: 20,
+        max: 3000,
+        tied: [1, 2, 3].map((m) => ({ pointer: `/engine/mounts/${m}/stiffness_n_per_mm/1`, scale: 1 })),
+      }],
+      objective: {
+        frequency_windows: { windows: [{ dof: 'y', min_hz: 30, max_hz: 40 }] },
+        transmitted_force: { weight: 0.01 },
+      },
+      solver: 'particle_swarm',
+      max_iters: 30,
+      swarm_size: 10,
+      seed: 0,
+    },
+  }),
+};
+
+/** Sections the server refuses on another kind. */
+const KIND_ONLY = { tradeoff: 'tradeoff', mounts_design: 'mounts' };
+
 const $ = (id) => document.getElementById(id);
 const form = $('job-form');
 const jsonBox = $('json');
@@ -48,6 +84,13 @@ const state = {
   shownId: null,
   /** The last record shown in the run card. */
   shownRecord: null,
+  /** The pointer of the field last edited: a rule between fields is marked there. */
+  edited: null,
+  /** The cursor of the next page of the job list, and the search it belongs to. */
+  nextCursor: null,
+  query: '',
+  /** Jobs ticked for comparison, oldest tick first. */
+  ticked: [],
 };
 
 // ---------------------------------------------------------------- banner
@@ -128,7 +171,7 @@ function pretty(value, indent = '') {
 // ---------------------------------------------------------------- the form
 
 /** Top-level members in reading order: what the form edits first, the model last. */
-const ORDER = ['kind', 'balance', 'speeds', 'analysis', 'sample_rate_hz', 'max_points', 'counterweights', 'mechanism', 'engine'];
+const ORDER = ['name', 'kind', 'balance', 'tradeoff', 'mounts_design', 'speeds', 'analysis', 'sample_rate_hz', 'max_points', 'counterweights', 'mechanism', 'engine'];
 
 function ordered(object, keys) {
   const rank = (k) => (keys.includes(k) ? keys.indexOf(k) : keys.length);
@@ -160,6 +203,9 @@ function fieldValue(el) {
       return Number(el.value);
     case 'int-enum':
       return Number(el.value);
+    case 'text':
+      if (el.value.trim() === '' && 'optional' in el.dataset) return undefined;
+      return el.value;
     default:
       return el.value;
   }
@@ -180,56 +226,118 @@ function showField(el, value) {
 
 function renderForm() {
   renderCounterweights();
+  renderMounts();
+  renderVariables();
   for (const el of form.querySelectorAll('[data-pointer]')) {
     if (el === document.activeElement) continue;
     showField(el, getAt(state.doc, el.dataset.pointer));
   }
-  $('balance-group').disabled = state.doc.kind === 'analyze';
+  showKind();
 }
 
-function control(field, index, value) {
-  const pointer = `/counterweights/${index}/${field.key}`;
+/** Groups that belong to one kind are shown only for it; balancing settings are off
+ *  for an analyze job, which uses the given masses. */
+function showKind() {
+  const kind = state.doc.kind || 'balance';
+  for (const group of form.querySelectorAll('[data-for-kind]')) group.hidden = group.dataset.forKind !== kind;
+  $('balance-group').disabled = kind === 'analyze' || kind === 'mounts';
+}
+
+/** Switching kind adds the section the new kind needs and drops those only another uses. */
+function setKind(kind) {
+  for (const [section, owner] of Object.entries(KIND_ONLY)) {
+    if (owner !== kind) delete state.doc[section];
+  }
+  const add = KIND_SECTIONS[kind];
+  if (add) {
+    for (const [key, value] of Object.entries(add())) {
+      if (state.doc[key] === undefined) state.doc[key] = value;
+    }
+  }
+  state.doc.kind = kind;
+  state.doc = ordered(state.doc, ORDER);
+}
+
+function input(pointer, kind, label, value, options = {}) {
   let el;
-  if (field.options) {
+  if (options.options) {
     el = document.createElement('select');
-    for (const option of field.options) el.add(new Option(String(option), String(option)));
+    for (const option of options.options) el.add(new Option(String(option), String(option)));
   } else {
     el = document.createElement('input');
-    el.type = field.kind === 'text' ? 'text' : 'number';
-    if (field.kind === 'number') el.step = 'any';
-    if (field.optional) el.placeholder = '= initial';
+    el.type = kind === 'text' ? 'text' : 'number';
+    if (kind === 'number') el.step = 'any';
+    if (options.min !== undefined) el.min = String(options.min);
+    if (options.placeholder) el.placeholder = options.placeholder;
   }
   el.dataset.pointer = pointer;
-  el.dataset.kind = field.kind;
-  if (field.optional) el.dataset.optional = '';
-  el.setAttribute('aria-label', `counterweight ${index + 1} ${field.label}`);
+  el.dataset.kind = kind;
+  if (options.optional) el.dataset.optional = '';
+  el.setAttribute('aria-label', label);
   showField(el, value);
   return el;
 }
 
+function removeButton(label, onClick) {
+  const remove = document.createElement('button');
+  remove.type = 'button';
+  remove.className = 'link';
+  remove.textContent = 'Remove';
+  remove.setAttribute('aria-label', label);
+  remove.addEventListener('click', onClick);
+  return remove;
+}
+
 function renderCounterweights() {
-  const rows = $('cw-rows');
   const weights = Array.isArray(state.doc.counterweights) ? state.doc.counterweights : [];
-  rows.replaceChildren(...weights.map((cw, i) => {
+  $('cw-rows').replaceChildren(...weights.map((cw, i) => {
     const tr = document.createElement('tr');
     for (const field of CW_FIELDS) {
       const td = document.createElement('td');
-      td.append(control(field, i, cw ? cw[field.key] : undefined));
+      td.append(input(`/counterweights/${i}/${field.key}`, field.kind, `counterweight ${i + 1} ${field.label}`,
+        cw ? cw[field.key] : undefined, { ...field, placeholder: field.optional ? '= initial' : undefined }));
       tr.append(td);
     }
     const td = document.createElement('td');
-    const remove = document.createElement('button');
-    remove.type = 'button';
-    remove.className = 'link';
-    remove.textContent = 'Remove';
-    remove.setAttribute('aria-label', `remove counterweight ${i + 1}`);
-    remove.addEventListener('click', () => {
+    td.append(removeButton(`remove counterweight ${i + 1}`, () => {
       state.doc.counterweights.splice(i, 1);
       writeJson();
       renderForm();
-    });
-    td.append(remove);
+    }));
     tr.append(td);
+    return tr;
+  }));
+}
+
+function renderMounts() {
+  const engine = state.doc.engine;
+  const mounts = engine && Array.isArray(engine.mounts) ? engine.mounts : [];
+  $('mount-rows').replaceChildren(...mounts.map((m, i) => {
+    const tr = document.createElement('tr');
+    const th = document.createElement('th');
+    th.scope = 'row';
+    th.textContent = String(i + 1);
+    tr.append(th);
+    for (const [field, label, axis, min] of MOUNT_FIELDS) {
+      const td = document.createElement('td');
+      const value = m && Array.isArray(m[field]) ? m[field][axis] : undefined;
+      td.append(input(`/engine/mounts/${i}/${field}/${axis}`, 'number', `mount ${i + 1} ${label}`, value, { min }));
+      tr.append(td);
+    }
+    return tr;
+  }));
+}
+
+function renderVariables() {
+  const design = state.doc.mounts_design;
+  const vars = design && Array.isArray(design.variables) ? design.variables : [];
+  $('var-rows').replaceChildren(...vars.map((v, i) => {
+    const tr = document.createElement('tr');
+    for (const [key, kind] of [['pointer', 'text'], ['min', 'number'], ['max', 'number']]) {
+      const td = document.createElement('td');
+      td.append(input(`/mounts_design/variables/${i}/${key}`, kind, `design variable ${i + 1} ${key}`, v ? v[key] : undefined));
+      tr.append(td);
+    }
     return tr;
   }));
 }
@@ -238,12 +346,17 @@ function onFieldInput(event) {
   const el = event.target;
   if (!el.dataset || !el.dataset.pointer) return;
   clearFieldError(el);
+  state.edited = el.dataset.pointer;
   if (el.dataset.kind === 'toggle') {
     setAnalysis(pointerTokens(el.dataset.pointer)[1], el.checked);
+  } else if (el.dataset.pointer === '/kind') {
+    setKind(el.value);
+    writeJson();
+    renderForm();
+    return;
   } else {
     setAt(state.doc, el.dataset.pointer, fieldValue(el));
   }
-  if (el.dataset.pointer === '/kind') $('balance-group').disabled = el.value === 'analyze';
   writeJson();
 }
 
@@ -276,7 +389,99 @@ function onJsonInput() {
   renderForm();
 }
 
+/** Puts a document into the form and the JSON editor, with a note of where it came from. */
+function loadDocument(doc, note) {
+  state.doc = ordered(structuredClone(doc), ORDER);
+  if (Array.isArray(state.doc.counterweights)) {
+    state.doc.counterweights = state.doc.counterweights.map((cw) => ordered(cw, CW_FIELDS.map((f) => f.key)));
+  }
+  clearErrors();
+  writeJson();
+  renderForm();
+  const shown = $('shown-inputs');
+  shown.textContent = note || '';
+  shown.hidden = !note;
+}
+
 // ---------------------------------------------------------------- validation errors
+
+/** What a field is called on the page: its label, or its pointer. */
+function fieldLabel(pointer) {
+  const el = form.querySelector(`[data-pointer="${CSS.escape(pointer)}"]`);
+  if (el) return el.getAttribute('aria-label') || (el.closest('label') ? el.closest('label').firstChild.textContent.trim() : pointer);
+  return pointer;
+}
+
+const BOUNDS = ['min_kg', 'initial_kg', 'max_kg'];
+const BOUND_NAMES = { min_kg: 'min', initial_kg: 'initial', max_kg: 'max' };
+
+/** The counterweight bounds' rule in words, with this document's values. */
+function boundsMessage(index) {
+  const cw = state.doc.counterweights[index];
+  const parts = BOUNDS.filter((k) => typeof cw[k] === 'number').map((k) => `${BOUND_NAMES[k]} ${fmt(cw[k])} kg`);
+  return `The masses must keep min ≤ initial ≤ max; here ${parts.join(', ')}.`;
+}
+
+/** A server message in words a designer reads: operators as symbols, field names as on
+ *  the page. */
+function humanize(detail) {
+  return detail
+    .replace(/<=/g, '≤').replace(/>=/g, '≥')
+    .replace(/\b(min|initial|max)_kg\b/g, (_, w) => w)
+    .replace(/\b([a-z]+)_(mm|deg|rpm|hz|s|kg)\b/g, (_, w, unit) => `${w.replace(/_/g, ' ')} (${unit === 'deg' ? '°' : unit})`);
+}
+
+/** Errors of one rule between the bounds of a counterweight become one, on the field
+ *  the user edited (or the first one named), worded with the values. */
+function regroup(errors) {
+  const out = [];
+  const seen = new Set();
+  for (const e of errors) {
+    const m = /^\/counterweights\/(\d+)\/(min_kg|initial_kg|max_kg)$/.exec(e.pointer || '');
+    if (m && e.rule === 'bounds_order' && state.doc.counterweights && state.doc.counterweights[m[1]]) {
+      if (seen.has(m[1])) continue;
+      seen.add(m[1]);
+      const edited = new RegExp(`^/counterweights/${m[1]}/(min_kg|initial_kg|max_kg)$`).test(state.edited || '');
+      out.push({ pointer: edited ? state.edited : e.pointer, detail: boundsMessage(Number(m[1])), rule: e.rule });
+      continue;
+    }
+    out.push({ ...e, detail: humanize(e.detail || '') });
+  }
+  return out;
+}
+
+/** The checks the page can make before submitting: numbers where numbers go, at or above
+ *  their minimum, and each counterweight's min ≤ initial ≤ max. */
+function localErrors() {
+  const errors = [];
+  for (const el of form.querySelectorAll('input[data-pointer]')) {
+    if (el.closest('fieldset[hidden], fieldset:disabled')) continue;
+    const kind = el.dataset.kind;
+    if (kind !== 'number' && kind !== 'integer') continue;
+    const text = el.value.trim();
+    const label = fieldLabel(el.dataset.pointer);
+    if (text === '') {
+      if (!('optional' in el.dataset) && getAt(state.doc, el.dataset.pointer) !== undefined) errors.push({ pointer: el.dataset.pointer, detail: `${label}: a number is required.` });
+      continue;
+    }
+    const v = Number(text);
+    if (!Number.isFinite(v)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: not a number.` });
+    else if (kind === 'integer' && !Number.isInteger(v)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: a whole number is required.` });
+    else if (el.min !== '' && v < Number(el.min)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: at least ${el.min}.` });
+    else if (el.max !== '' && v > Number(el.max)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: at most ${el.max}.` });
+  }
+  const weights = Array.isArray(state.doc.counterweights) ? state.doc.counterweights : [];
+  weights.forEach((cw, i) => {
+    if (!cw) return;
+    const values = BOUNDS.map((k) => cw[k]);
+    const ordered = values.filter((v) => typeof v === 'number');
+    if (ordered.every((v, j) => j === 0 || ordered[j - 1] <= v)) return;
+    const mine = new RegExp(`^/counterweights/${i}/(min_kg|initial_kg|max_kg)$`);
+    const pointer = mine.test(state.edited || '') ? state.edited : `/counterweights/${i}/${cw.min_kg > cw.max_kg ? 'min_kg' : 'initial_kg'}`;
+    if (!errors.some((e) => e.pointer === pointer)) errors.push({ pointer, detail: boundsMessage(i) });
+  });
+  return errors;
+}
 
 function clearFieldError(el) {
   el.removeAttribute('aria-invalid');
@@ -306,7 +511,7 @@ function showFieldErrors(errors) {
   let first = null;
   for (const { pointer, detail } of errors) {
     const el = form.querySelector(`[data-pointer="${CSS.escape(pointer)}"]`);
-    if (!el) {
+    if (!el || el.closest('fieldset[hidden]')) {
       listError(pointer, detail);
       continue;
     }
@@ -326,13 +531,19 @@ function showFieldErrors(errors) {
 // ---------------------------------------------------------------- submit and follow
 
 async function submit(event) {
-  event.preventDefault();
+  if (event) event.preventDefault();
   clearErrors();
   const text = jsonBox.value;
   try {
     JSON.parse(text);
   } catch (e) {
     listError('JSON', e.message);
+    return;
+  }
+  const local = localErrors();
+  if (local.length) {
+    $('submit-note').textContent = 'Not submitted: see the marked fields.';
+    showFieldErrors(local);
     return;
   }
   const button = $('submit');
@@ -346,13 +557,15 @@ async function submit(event) {
     });
     hideBanner();
     $('submit-note').textContent = `Accepted as ${record.id.slice(0, 8)}.`;
+    $('shown-inputs').hidden = true;
+    setUrl({ job: record.id });
     follow(record);
     refreshJobs();
   } catch (e) {
     $('submit-note').textContent = '';
     if (e instanceof ApiError && e.status === 422 && Array.isArray(e.problem.errors)) {
       $('submit-note').textContent = 'The server rejected the job: see the marked fields.';
-      showFieldErrors(e.problem.errors);
+      showFieldErrors(regroup(e.problem.errors));
     } else {
       bannerFor(e, 'Submitting the job');
     }
@@ -361,12 +574,29 @@ async function submit(event) {
   }
 }
 
+function duration(seconds) {
+  if (seconds < 60) return `${Math.max(1, Math.round(seconds))} s`;
+  if (seconds < 3600) return `${Math.floor(seconds / 60)} min ${Math.round(seconds % 60)} s`;
+  return `${Math.floor(seconds / 3600)} h ${Math.round((seconds % 3600) / 60)} min`;
+}
+
+/** Time left from the fraction done and the time spent so far (the budget's pace). */
+function timeLeft(record) {
+  const p = record.progress || {};
+  if (record.status !== 'running' || !record.started_at || !(p.fraction > 0.005) || p.fraction >= 1) return null;
+  const spent = (Date.now() - Date.parse(record.started_at)) / 1000;
+  if (!(spent > 1)) return null;
+  return (spent * (1 - p.fraction)) / p.fraction;
+}
+
 function fmtProgress(record) {
   const p = record.progress || {};
   const parts = [`phase ${p.phase || record.status}`];
   if (p.max_iters) parts.push(`iteration ${p.iteration} of at most ${p.max_iters}`);
   if (p.evaluations) parts.push(`${p.evaluations} evaluations`);
   if (p.best_objective !== null && p.best_objective !== undefined) parts.push(`best objective ${fmt(p.best_objective)}`);
+  const left = timeLeft(record);
+  if (left !== null) parts.push(`about ${duration(left)} left at most`);
   return parts.join(' · ');
 }
 
@@ -382,7 +612,7 @@ function showRun(record) {
   if (isStale(record)) return;
   state.shownRecord = record;
   $('run').hidden = false;
-  $('run-id').textContent = record.id;
+  $('run-id').textContent = record.name ? `${record.name} · ${record.id}` : record.id;
   const status = $('run-status');
   status.textContent = record.status;
   status.dataset.status = record.status;
@@ -463,13 +693,54 @@ function longPoll(id) {
   return () => abort.abort();
 }
 
+/** Result-view actions: from a balance result to its front, from a front point to an
+ *  analyze job of that design. */
+const VIEW_ACTIONS = {
+  onTradeoff() {
+    setKind('tradeoff');
+    loadDocument(state.doc, 'The trade-off view of this design: submit to compute its force–moment front.');
+    $('submit').scrollIntoView({ block: 'center' });
+    $('submit').focus();
+  },
+  onAnalyzePoint(point) {
+    designOf(point);
+    submit();
+  },
+  onEditPoint(point) {
+    designOf(point);
+    $('submit').scrollIntoView({ block: 'center' });
+  },
+};
+
+/** The shown document turned into an analyze job of a front point's design. */
+function designOf(point) {
+  setKind('analyze');
+  const byName = new Map(point.counterweights.map((c) => [c.name, c]));
+  for (const cw of state.doc.counterweights || []) {
+    const p = byName.get(cw.name);
+    if (!p) continue;
+    cw.mass_kg = p.mass_kg;
+    cw.radius_mm = p.radius_mm;
+    cw.angle_deg = p.angle_deg;
+    delete cw.radius_min_mm;
+    delete cw.radius_max_mm;
+    delete cw.angle_min_deg;
+    delete cw.angle_max_deg;
+    // The bounds must still hold the mass the front chose.
+    if (typeof cw.min_kg === 'number' && cw.min_kg > p.mass_kg) cw.min_kg = p.mass_kg;
+    if (typeof cw.max_kg === 'number' && cw.max_kg < p.mass_kg) cw.max_kg = p.mass_kg;
+    if (typeof cw.initial_kg === 'number') cw.initial_kg = Math.min(Math.max(cw.initial_kg, cw.min_kg), cw.max_kg);
+  }
+  loadDocument(state.doc, `An analyze job of the front point's design (F̄ ${fmt(point.force_n)} N, T̄ ${fmt(point.moment_n_mm)} N·mm).`);
+}
+
 async function finished(record) {
   refreshJobs();
   if (record.status !== 'succeeded' || record.id !== state.shownId) return;
   try {
     const result = await callJson(jobPath(record.id, '/result'));
     if (record.id !== state.shownId) return;
-    renderResult(result);
+    renderResult(record.id, result);
     await renderPlots(record.id);
   } catch (e) {
     bannerFor(e, 'Fetching the result');
@@ -486,54 +757,153 @@ async function cancelJob(id) {
   refreshJobs();
 }
 
+// ---------------------------------------------------------------- the URL
+
+/** `?job=ID` names the job shown, `?compare=A,B` the two compared: a reload or a shared
+ *  link shows the same. */
+function setUrl(params) {
+  const url = new URL(window.location.href);
+  url.search = '';
+  for (const [k, v] of Object.entries(params)) if (v) url.searchParams.set(k, v);
+  if (url.href !== window.location.href) history.pushState(params, '', url);
+}
+
+async function fromUrl() {
+  const params = new URL(window.location.href).searchParams;
+  const compare = params.get('compare');
+  if (compare && compare.split(',').length === 2) {
+    await showCompare(compare.split(','));
+  }
+  const job = params.get('job');
+  if (job) await showJob(job, { push: false });
+}
+
+/** Shows a stored job: its own inputs in the editor, its progress and its result. */
+async function showJob(id, { push = true } = {}) {
+  let record;
+  let doc;
+  try {
+    [record, doc] = await Promise.all([callJson(jobPath(id)), callJson(jobPath(id, '/document'))]);
+  } catch (e) {
+    bannerFor(e, `Showing job ${id.slice(0, 8)}`);
+    return;
+  }
+  if (push) setUrl({ job: id });
+  const when = new Date(record.created_at).toLocaleString();
+  loadDocument(doc, `The inputs of job ${record.name ? `“${record.name}” ` : ''}${id.slice(0, 8)}, submitted ${when}: edit and submit to run a variant.`);
+  follow(record);
+  refreshJobs();
+}
+
 // ---------------------------------------------------------------- recent jobs
 
-async function refreshJobs() {
+function jobItem(job) {
+  const li = document.createElement('li');
+  li.dataset.id = job.id;
+  const show = document.createElement('button');
+  show.type = 'button';
+  show.className = 'job';
+  show.setAttribute('aria-label', `show job ${job.name || job.id}, ${job.kind}, ${job.status}`);
+  const id = document.createElement('code');
+  id.textContent = job.id.slice(0, 8);
+  const badge = document.createElement('span');
+  badge.className = 'status';
+  badge.dataset.status = job.status;
+  badge.textContent = job.status;
+  const when = document.createElement('span');
+  when.className = 'hint when';
+  when.textContent = `${job.kind} · ${new Date(job.created_at).toLocaleString(undefined, { dateStyle: 'medium', timeStyle: 'short' })}`;
+  show.append(id, badge, when);
+  if (job.name) {
+    const name = document.createElement('span');
+    name.className = 'name';
+    name.textContent = job.name;
+    show.prepend(name);
+  }
+  show.addEventListener('click', () => showJob(job.id));
+  li.append(show);
+  if (job.status === 'succeeded') {
+    const pick = document.createElement('label');
+    pick.className = 'pick-compare';
+    const box = document.createElement('input');
+    box.type = 'checkbox';
+    box.checked = state.ticked.includes(job.id);
+    box.setAttribute('aria-label', `compare job ${job.id}`);
+    box.addEventListener('change', () => tick(job.id, box.checked));
+    pick.append(box, 'compare');
+    li.append(pick);
+  }
+  if (!FINISHED.has(job.status)) {
+    const cancel = document.createElement('button');
+    cancel.type = 'button';
+    cancel.className = 'danger small';
+    cancel.textContent = 'Cancel';
+    cancel.setAttribute('aria-label', `cancel job ${job.id}`);
+    cancel.addEventListener('click', () => cancelJob(job.id));
+    li.append(cancel);
+  }
+  if (job.id === state.shownId) li.classList.add('current');
+  return li;
+}
+
+function listPath(cursor, limit = PAGE) {
+  const params = new URLSearchParams({ limit: String(limit) });
+  if (state.query) params.set('q', state.query);
+  if (cursor) params.set('cursor', cursor);
+  return `/v1/jobs?${params}`;
+}
+
+/** The list, newest first: a refresh reloads as many jobs as are shown (at least a page),
+ *  `more` appends the next page. */
+async function refreshJobs({ more = false } = {}) {
+  const shown = $('job-list').children.length;
   let list;
   try {
-    list = await callJson('/v1/jobs?limit=20');
+    list = await callJson(more ? listPath(state.nextCursor) : listPath(null, Math.min(Math.max(shown, PAGE), 200)));
   } catch (e) {
     bannerFor(e, 'Listing jobs');
     return;
   }
-  const items = list.jobs.map((job) => {
-    const li = document.createElement('li');
-    const show = document.createElement('button');
-    show.type = 'button';
-    show.className = 'job';
-    show.setAttribute('aria-label', `show job ${job.id}, ${job.kind}, ${job.status}`);
-    const id = document.createElement('code');
-    id.textContent = job.id.slice(0, 8);
-    const badge = document.createElement('span');
-    badge.className = 'status';
-    badge.dataset.status = job.status;
-    badge.textContent = job.status;
-    const when = document.createElement('span');
-    when.className = 'hint';
-    when.textContent = `${job.kind} · ${new Date(job.created_at).toLocaleTimeString()}`;
-    show.append(id, badge, when);
-    show.addEventListener('click', () => follow(job));
-    li.append(show);
-    if (!FINISHED.has(job.status)) {
-      const cancel = document.createElement('button');
-      cancel.type = 'button';
-      cancel.className = 'danger small';
-      cancel.textContent = 'Cancel';
-      cancel.setAttribute('aria-label', `cancel job ${job.id}`);
-      cancel.addEventListener('click', () => cancelJob(job.id));
-      li.append(cancel);
-    }
-    if (job.id === state.shownId) li.classList.add('current');
-    return li;
-  });
-  $('job-list').replaceChildren(...items);
-  $('jobs-empty').hidden = items.length > 0;
+  const items = list.jobs.map(jobItem);
+  if (more) $('job-list').append(...items);
+  else $('job-list').replaceChildren(...items);
+  state.nextCursor = list.next_cursor || null;
+  $('jobs-more').hidden = !state.nextCursor;
+  $('jobs-empty').hidden = $('job-list').children.length > 0;
+  $('jobs-empty').textContent = state.query ? `No job named like “${state.query}”.` : 'No jobs yet.';
+}
+
+function tick(id, on) {
+  state.ticked = state.ticked.filter((x) => x !== id);
+  if (on) state.ticked.push(id);
+  if (state.ticked.length > 2) state.ticked = state.ticked.slice(-2);
+  for (const box of document.querySelectorAll('.pick-compare input')) {
+    box.checked = state.ticked.includes(box.closest('li').dataset.id);
+  }
+  $('compare-selected').disabled = state.ticked.length !== 2;
+}
+
+async function showCompare(ids) {
+  let results;
+  try {
+    results = await Promise.all(ids.map((id) => callJson(jobPath(id, '/result'))));
+  } catch (e) {
+    bannerFor(e, 'Comparing the jobs');
+    return;
+  }
+  $('compare-body').replaceChildren(...compareSections(results[0], results[1], ids));
+  $('compare').hidden = false;
+  $('compare').dataset.jobs = ids.join(',');
+  $('compare').scrollIntoView({ block: 'start' });
 }
 
 // ---------------------------------------------------------------- results
 
-function renderResult(r) {
-  $('result-body').replaceChildren(...resultSections(r));
+function renderResult(id, r) {
+  $('result-body').replaceChildren(...resultSections(r, VIEW_ACTIONS));
+  const link = $('download-json');
+  link.href = jobPath(id, '/result');
+  link.download = `${id.slice(0, 8)}-result.json`;
   $('results').hidden = false;
 }
 
@@ -549,10 +919,9 @@ async function loadPreset() {
   state.doc = withDefaults(state.preset);
   writeJson();
   renderForm();
-  form.dataset.ready = 'true';
 }
 
-function start() {
+async function start() {
   $('token').value = token();
   $('token-form').addEventListener('submit', (event) => {
     event.preventDefault();
@@ -567,27 +936,63 @@ function start() {
   jsonBox.addEventListener('input', onJsonInput);
   form.addEventListener('submit', submit);
   $('reset').addEventListener('click', () => {
-    state.doc = withDefaults(state.preset);
-    clearErrors();
-    writeJson();
-    renderForm();
+    loadDocument(withDefaults(state.preset), '');
+    state.edited = null;
   });
   $('cw-add').addEventListener('click', () => {
     if (!Array.isArray(state.doc.counterweights)) state.doc.counterweights = [];
     const n = state.doc.counterweights.length + 1;
     state.doc.counterweights.push({
       name: `mu${n}`, mechanism: 1, link: 'crank', radius_mm: 100, angle_deg: 180,
-      min_kg: 0.01, max_kg: 10, initial_kg: 2,
+      min_kg: 0.01, initial_kg: 2, max_kg: 10,
     });
     writeJson();
     renderForm();
   });
-  $('jobs-refresh').addEventListener('click', refreshJobs);
+  $('jobs-refresh').addEventListener('click', () => refreshJobs());
+  $('jobs-more').addEventListener('click', () => refreshJobs({ more: true }));
+  $('job-search-form').addEventListener('submit', (event) => {
+    event.preventDefault();
+    state.query = $('job-search').value.trim();
+    refreshJobs();
+  });
+  $('job-search').addEventListener('search', () => {
+    state.query = $('job-search').value.trim();
+    refreshJobs();
+  });
+  $('compare-selected').addEventListener('click', () => {
+    setUrl({ compare: state.ticked.join(','), job: state.shownId });
+    showCompare(state.ticked);
+  });
+  $('compare-close').addEventListener('click', () => {
+    $('compare').hidden = true;
+    setUrl({ job: state.shownId });
+  });
+  // Plots are drawn at the width they are shown: a much wider or narrower window
+  // redraws them, so their text keeps its size.
+  let drawnWidth = window.innerWidth;
+  let resizing = null;
+  window.addEventListener('resize', () => {
+    clearTimeout(resizing);
+    resizing = setTimeout(() => {
+      const ratio = window.innerWidth / drawnWidth;
+      if ((ratio > 1.25 || ratio < 0.8) && state.shownId && !$('results').hidden) {
+        drawnWidth = window.innerWidth;
+        renderPlots(state.shownId);
+      }
+    }, 300);
+  });
+  window.addEventListener('popstate', () => {
+    $('compare').hidden = true;
+    fromUrl();
+  });
   setInterval(() => {
     if (document.visibilityState === 'visible') refreshJobs();
   }, 10000);
-  loadPreset();
-  refreshJobs();
+  await loadPreset();
+  await refreshJobs();
+  await fromUrl();
+  form.dataset.ready = 'true';
 }
 
 start();

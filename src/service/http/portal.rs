@@ -85,7 +85,7 @@ static INDEX: LazyLock<Asset> = LazyLock::new(|| {
 });
 
 /// The files under `/portal/`, by name: the page's JavaScript modules, style and icon.
-static FILES: LazyLock<[(&str, Asset); 5]> = LazyLock::new(|| {
+static FILES: LazyLock<[(&str, Asset); 7]> = LazyLock::new(|| {
     [
         (
             "app.js",
@@ -98,6 +98,14 @@ static FILES: LazyLock<[(&str, Asset); 5]> = LazyLock::new(|| {
         (
             "results.js",
             Asset::new(include_str!("../../../web/results.js"), JAVASCRIPT),
+        ),
+        (
+            "format.js",
+            Asset::new(include_str!("../../../web/format.js"), JAVASCRIPT),
+        ),
+        (
+            "compare.js",
+            Asset::new(include_str!("../../../web/compare.js"), JAVASCRIPT),
         ),
         (
             "app.css",
