@@ -24,6 +24,8 @@ const RESULT_TABLES = [
 // that directory instead of the server's binary (the API is still the server's).
 const WEB = process.env.DCR_E2E_WEB;
 const DESKTOP = { width: 1360, height: 900 };
+/** Names of this run's jobs carry it, so a server with older jobs does not confuse the search. */
+const RUN = Date.now().toString(36);
 const PHONE = { width: 390, height: 844 };
 
 let profile;
@@ -316,7 +318,7 @@ describe('portal page', () => {
     assert.ok(await page.isDisabled('#balance-group input[data-pointer="/balance/seed"]'), 'balancing settings are off');
     await page.fill('[data-pointer="/counterweights/0/mass_kg"]', '0.5');
     await page.fill('[data-pointer="/speeds/cs/rpm"]', '2500');
-    await page.fill('[data-pointer="/name"]', 'e2e analyze 2500 rpm');
+    await page.fill('[data-pointer="/name"]', `e2e analyze 2500 rpm ${RUN}`);
     jobs.analyze = await submitAndWaitFinished('succeeded');
     await page.waitForSelector('#results:not([hidden]) table[data-table="modes"]');
     const masses = await tableRows('counterweights');
@@ -334,7 +336,7 @@ describe('portal page', () => {
     assert.equal(await page.inputValue('[data-pointer="/speeds/cs/rpm"]'), '2500', 'the job\'s own CS speed');
     assert.equal(await page.inputValue('[data-pointer="/kind"]'), 'analyze');
     assert.equal(await page.inputValue('[data-pointer="/counterweights/0/mass_kg"]'), '0.5');
-    assert.equal(await page.inputValue('[data-pointer="/name"]'), 'e2e analyze 2500 rpm');
+    assert.equal(await page.inputValue('[data-pointer="/name"]'), `e2e analyze 2500 rpm ${RUN}`);
     assert.match(await page.textContent('#shown-inputs'), new RegExp(`inputs of job .*${jobs.analyze.slice(0, 8)}`));
     assert.ok((await page.textContent('#run-id')).includes(jobs.analyze));
     // Clicking another job in the list shows its inputs and puts it in the address.
@@ -346,7 +348,7 @@ describe('portal page', () => {
   });
 
   it('finds jobs by name', async () => {
-    await page.fill('#job-search', 'analyze 2500');
+    await page.fill('#job-search', `analyze 2500 rpm ${RUN}`);
     await page.press('#job-search', 'Enter');
     await page.waitForFunction(() => document.querySelectorAll('#job-list li').length === 1);
     assert.equal(await page.getAttribute('#job-list li', 'data-id'), jobs.analyze);
@@ -362,6 +364,13 @@ describe('portal page', () => {
     await page.waitForSelector('#compare:not([hidden]) table[data-table="compare-rms"]');
     const rms = await page.$$eval('table[data-table="compare-rms"] tbody tr', (rows) => rows.length);
     assert.equal(rms, 16, 'eight components on each profile');
+    // A force balanced to a residual against one that is not: a difference in N, not
+    // billions of %.
+    const diffs = await page.$$eval('table[data-table="compare-rms"] tbody tr', (rows) => rows.map((tr) => tr.lastElementChild.textContent));
+    for (const d of diffs.filter((t) => t.endsWith(' %'))) {
+      assert.ok(Math.abs(Number(d.replace(/[\u202f %]/g, '').replace('−', '-'))) < 1000, d);
+    }
+    assert.ok(diffs.some((d) => / N$/.test(d)), `a difference in N: ${diffs}`);
     const masses = await page.$$eval('table[data-table="compare-counterweights"] tbody tr', (rows) => rows.map((tr) => tr.querySelectorAll('td').length));
     assert.deepEqual(masses, [3, 3, 3, 3], 'A, B and their difference per counterweight');
     assert.equal(await page.locator('table[data-table="compare-modes"] tbody tr').count(), 6);

@@ -10,9 +10,10 @@ function relative(a, b) {
   return ((b - a) / Math.abs(a)) * 100;
 }
 
-function triple(a, b, reference) {
+/** A's value, B's and their difference: relative, or in `unit` next to a residual. */
+function triple(a, b, reference, unit) {
   const d = relative(a, b);
-  return [cell(fmtNoise(a, reference), a), cell(fmtNoise(b, reference), b), cell(diffNoise(d, a, b, reference), d)];
+  return [cell(fmtNoise(a, reference), a), cell(fmtNoise(b, reference), b), cell(diffNoise(d, a, b, reference, unit), d)];
 }
 
 function masses(r) {
@@ -39,11 +40,11 @@ export function compareSections(a, b, ids) {
       if (!a.rms[p] || !b.rms[p]) continue;
       for (const [c, unit] of COMPONENTS) {
         const ref = a.rms[p][c].unbalanced;
-        rows.push([`${p.toUpperCase()} ${c} (${unit})`, ...triple(a.rms[p][c].balanced, b.rms[p][c].balanced, ref)]);
+        rows.push([`${p.toUpperCase()} ${c} (${unit})`, ...triple(a.rms[p][c].balanced, b.rms[p][c].balanced, ref, unit)]);
       }
     }
-    parts.push(section('Shaking forces and moments (Table 4)', table('compare-rms', 'Balanced RMS of each job; "≈ 0" where both are rounding noise next to unbalanced',
-      [['Profile and component', `A ${ia}`, `B ${ib}`, 'B − A (relative)']], rows)));
+    parts.push(section('Shaking forces and moments (Table 4)', table('compare-rms', 'Balanced RMS of each job; "≈ 0" where both are rounding noise next to unbalanced; B − A in units where either is a residual under 0.1 % of unbalanced',
+      [['Profile and component', `A ${ia}`, `B ${ib}`, 'B − A (relative, or in units)']], rows)));
   }
   const modesA = a.modal ? a.modal.modes : a.mounts ? a.mounts.optimized.modes : null;
   const modesB = b.modal ? b.modal.modes : b.mounts ? b.mounts.optimized.modes : null;

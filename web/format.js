@@ -61,17 +61,17 @@ export function fmtNoise(x, reference) {
   return atNoise([x], reference) && x !== 0 ? '≈ 0' : fmt(x);
 }
 
-/** Below this fraction of their unbalanced value, two values are residuals of a balance:
- *  their relative difference (thousands of %) says nothing, their difference in units does. */
+/** Below this fraction of its unbalanced value, a value is the residual of a balance: a
+ *  difference relative to it (thousands of %) says nothing, the difference in units does. */
 export const RESIDUAL = 1e-3;
 
 /** A relative difference (%) of two values; "≈ 0" when both are rounding noise next to
- *  `reference`, and the difference in `unit` (B − A) when both are residuals under
+ *  `reference`, and the difference in `unit` (b − a) when either is a residual under
  *  RESIDUAL of it. */
 export function diffNoise(diffPct, a, b, reference, unit) {
   if (atNoise([a, b], reference)) return '≈ 0';
   const ref = Math.abs(reference || 0);
-  if (unit && ref > 0 && Math.abs(a) <= RESIDUAL * ref && Math.abs(b) <= RESIDUAL * ref) {
+  if (unit && ref > 0 && Math.min(Math.abs(a), Math.abs(b)) <= RESIDUAL * ref) {
     const d = b - a;
     return `${d >= 0 ? '+' : ''}${fmt(d)} ${unit}`;
   }
