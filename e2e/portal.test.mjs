@@ -412,6 +412,8 @@ describe('portal page', () => {
     assert.ok(await page.isVisible('#mounts-group'));
     assert.equal(await page.locator('#var-rows tr').count(), 1, 'the example design variable');
     await page.fill('[data-pointer="/mounts_design/max_iters"]', '20');
+    await page.fill('[data-pointer="/mounts_design/objective/transmitted_force/weight"]', '0.02');
+    assert.equal((await jsonDocument()).mounts_design.objective.transmitted_force.weight, 0.02);
     jobs.mounts = await submitAndWaitFinished('succeeded');
     await page.waitForSelector('#results:not([hidden]) table[data-table="mount-variables"]');
     assert.equal((await tableRows('mount-variables')).length, 1);

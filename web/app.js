@@ -228,6 +228,7 @@ function renderForm() {
   renderCounterweights();
   renderMounts();
   renderVariables();
+  renderTerms();
   for (const el of form.querySelectorAll('[data-pointer]')) {
     if (el === document.activeElement) continue;
     showField(el, getAt(state.doc, el.dataset.pointer));
@@ -339,6 +340,26 @@ function renderVariables() {
       tr.append(td);
     }
     return tr;
+  }));
+}
+
+/** The objective's terms by name, as the form shows them. */
+const TERM_LABELS = {
+  decoupling: 'Decoupling', frequency_windows: 'Frequency windows', order_margin: 'Order margin',
+  transmitted_force: 'Transmitted force', match: 'Frequency match', static_deflection: 'Static deflection',
+};
+
+/** A weight field per term the mount design's objective has (absent: the default, 1). */
+function renderTerms() {
+  const design = state.doc.mounts_design;
+  const objective = design && design.objective && typeof design.objective === 'object' ? design.objective : {};
+  $('term-fields').replaceChildren(...Object.keys(objective).map((key) => {
+    const label = document.createElement('label');
+    label.append(`${TERM_LABELS[key] || key}: weight`);
+    const el = input(`/mounts_design/objective/${key}/weight`, 'number', `${TERM_LABELS[key] || key} weight`,
+      objective[key] ? objective[key].weight : undefined, { min: 0, optional: true, placeholder: '1 (default)' });
+    label.append(el);
+    return label;
   }));
 }
 

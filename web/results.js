@@ -454,7 +454,7 @@ function tradeoffView(r, options) {
 
 const TERMS = [
   ['decoupling', 'Decoupling'], ['frequency_windows', 'Frequency windows'], ['order_margin', 'Order margin'],
-  ['transmitted_force', 'Transmitted force'], ['match_frequencies', 'Frequency match'], ['static_deflection', 'Static deflection'],
+  ['transmitted_force', 'Transmitted force'], ['match', 'Frequency match'], ['static_deflection', 'Static deflection'],
 ];
 
 function mountsView(r) {
