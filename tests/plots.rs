@@ -556,6 +556,31 @@ async fn every_listed_plot_is_an_svg_with_labelled_axes_and_its_series() {
     );
     assert!(!svg.has_text("Fz (N)"), "{:?}", svg.texts);
 
+    // The plots of the other kinds, at their default size and small.
+    let front = http
+        .submit(&json!({"preset": "paper", "kind": "tradeoff", "tradeoff": {"points": 9}}))
+        .await;
+    let mounts = http
+        .submit(&json!({"preset": "paper", "kind": "mounts", "analysis": false,
+            "mounts_design": {
+                "variables": [{"pointer": "/engine/mounts/0/stiffness_n_per_mm/1", "min": 20, "max": 3000}],
+                "objective": {"frequency_windows": {"windows": [{"dof": "y", "min_hz": 30, "max_hz": 40}]}},
+                "max_iters": 10, "swarm_size": 8}}))
+        .await;
+    for (id, name) in [(&front, "tradeoff"), (&mounts, "decoupling")] {
+        let record = http.wait_until_finished(id, WITHIN).await;
+        assert_eq!(record["status"], json!("succeeded"), "{record}");
+        for query in ["", "?width=400&height=300", "?width=2000&height=1200"] {
+            let r = get(&http, &format!("/v1/jobs/{id}/plots/{name}.svg{query}")).await;
+            assert_eq!(r.status, 200, "{name}{query}");
+            let what = format!("{name}{query}");
+            let svg = parse_svg(&r.text(), &what);
+            svg.assert_series_inside(&what);
+            svg.assert_legends_clear_of_data(&what);
+            svg.assert_no_overlapping_text(&what);
+        }
+    }
+
     // Small and large sizes keep their tick labels apart and their legends off the data.
     for (name, w, h) in [
         ("campbell", 420, 320),
