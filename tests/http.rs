@@ -270,18 +270,18 @@ async fn jobs_carry_a_name_that_is_stored_listed_and_searched() {
     };
     let (status, list) = s.get_json("/v1/jobs?q=ROCKERS").await;
     assert_eq!(status, 200);
-    assert_eq!(ids(&list), [light.clone(), heavy.clone()]);
+    assert_eq!(ids(&list), [light.as_str(), heavy.as_str()]);
     assert_eq!(list["jobs"][1]["name"], json!("Heavy rockers, 5000 rpm"));
     let (_, list) = s.get_json("/v1/jobs?q=5000%20rpm").await;
-    assert_eq!(ids(&list), [heavy.clone()]);
+    assert_eq!(ids(&list), [heavy.as_str()]);
     // Paging keeps the search.
     let (_, first) = s.get_json("/v1/jobs?q=rockers&limit=1").await;
-    assert_eq!(ids(&first), [light.clone()]);
+    assert_eq!(ids(&first), [light.as_str()]);
     let cursor = first["next_cursor"].as_str().unwrap();
     let (_, second) = s
         .get_json(&format!("/v1/jobs?q=rockers&limit=1&cursor={cursor}"))
         .await;
-    assert_eq!(ids(&second), [heavy.clone()]);
+    assert_eq!(ids(&second), [heavy.as_str()]);
     let (_, list) = s.get_json("/v1/jobs?q=%25").await;
     assert_eq!(
         ids(&list),
@@ -295,6 +295,14 @@ async fn jobs_carry_a_name_that_is_stored_listed_and_searched() {
     let (status, body) = s.post_job(&quick(&"n".repeat(201))).await;
     assert_eq!(status, 422, "{body}");
     assert_eq!(body["errors"][0]["pointer"], json!("/name"), "{body}");
+    let (status, body) = s.post_job(&quick("a\u{0}b")).await;
+    assert_eq!(status, 422, "{body}");
+    assert_eq!(body["errors"][0]["pointer"], json!("/name"), "{body}");
+    let r = s.fetch("/v1/jobs?q=a%00b").await;
+    assert_eq!(
+        r.problem(400, "NUL in q")["errors"][0]["pointer"],
+        json!("q")
+    );
     let (status, body) = s.post_job(&json!({"preset": "paper", "name": 5})).await;
     assert_eq!(status, 422, "{body}");
     let r = s.fetch(&format!("/v1/jobs?q={}", "q".repeat(201))).await;

@@ -290,6 +290,34 @@ pub fn name() -> RefOr<Schema> {
         .into()
 }
 
+/// The pattern of a job's name: no control characters (U+0000–U+001F, U+007F–U+009F; a
+/// name is a column of the job store, and PostgreSQL's text holds no U+0000), and not only
+/// spaces.
+pub const JOB_NAME_PATTERN: &str = "^[^\\u0000-\\u001f\\u007f-\\u009f]*[^\\u0000-\\u0020\\u007f-\\u009f][^\\u0000-\\u001f\\u007f-\\u009f]*$";
+
+/// A job's name: 1–200 characters of [`JOB_NAME_PATTERN`], as [`job_name_problem`] checks.
+pub fn job_name() -> RefOr<Schema> {
+    ObjectBuilder::new()
+        .schema_type(Type::String)
+        .min_length(Some(1))
+        .max_length(Some(MAX_NAME_CHARS))
+        .pattern(Some(JOB_NAME_PATTERN))
+        .into()
+}
+
+/// What is wrong with a job's name (or a search for one), if anything.
+pub fn job_name_problem(name: &str) -> Option<String> {
+    if name.chars().any(char::is_control) {
+        Some("must not contain control characters (tabs, line breaks, U+0000, …)".into())
+    } else if name.chars().all(|c| c == ' ') {
+        Some("must not be empty or only spaces".into())
+    } else if name.chars().count() > MAX_NAME_CHARS {
+        Some(format!("must be at most {MAX_NAME_CHARS} characters"))
+    } else {
+        None
+    }
+}
+
 /// Whether a name holds nothing but spaces, tabs and line breaks.
 pub fn is_blank(name: &str) -> bool {
     name.chars().all(|c| matches!(c, ' ' | '\t' | '\r' | '\n'))

@@ -22,7 +22,7 @@ pub struct JobDocument {
     /// A name for the job, to find it again (`GET /v1/jobs?q=`); it changes nothing
     /// that is computed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(nullable = false, schema_with = crate::input::ranges::name)]
+    #[schema(nullable = false, schema_with = crate::input::ranges::job_name)]
     pub name: Option<String>,
     #[serde(default)]
     pub kind: JobKind,

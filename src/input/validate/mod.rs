@@ -83,21 +83,12 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
             ),
         );
     }
-    if let Some(name) = &doc.name {
-        if super::ranges::is_blank(name) {
-            ck.fail(
-                "/name",
-                "must not be empty or only spaces, tabs and line breaks",
-            );
-        } else if name.chars().count() > super::ranges::MAX_NAME_CHARS {
-            ck.fail(
-                "/name",
-                format!(
-                    "must be at most {} characters",
-                    super::ranges::MAX_NAME_CHARS
-                ),
-            );
-        }
+    if let Some(problem) = doc
+        .name
+        .as_deref()
+        .and_then(super::ranges::job_name_problem)
+    {
+        ck.fail("/name", problem);
     }
     let balance = balance::check_balance(&mut ck, &doc.balance, limits);
     let tradeoff = balance::check_tradeoff(&mut ck, doc.tradeoff.as_ref());

@@ -59,9 +59,13 @@ pub struct ListParams {
     /// Page size, 1…200 (default 50).
     #[param(minimum = 1, maximum = 200)]
     pub limit: Option<i64>,
-    /// Only jobs whose `name` contains this text (ASCII letters in any case), 1–200
-    /// characters.
-    #[param(min_length = 1, max_length = 200)]
+    /// Only jobs whose `name` contains this text (ASCII letters in any case): 1–200
+    /// characters, no control characters, not only spaces.
+    #[param(
+        min_length = 1,
+        max_length = 200,
+        pattern = "^[^\\u0000-\\u001f\\u007f-\\u009f]*[^\\u0000-\\u0020\\u007f-\\u009f][^\\u0000-\\u001f\\u007f-\\u009f]*$"
+    )]
     pub q: Option<String>,
 }
 
@@ -544,16 +548,10 @@ pub async fn list(
     };
     let name_contains = match p.q {
         None => None,
-        Some(q) if q.is_empty() || q.chars().count() > crate::input::ranges::MAX_NAME_CHARS => {
-            return Err(ApiError::bad_parameter(
-                "q",
-                format!(
-                    "must be 1–{} characters",
-                    crate::input::ranges::MAX_NAME_CHARS
-                ),
-            ));
-        }
-        Some(q) => Some(q),
+        Some(q) => match crate::input::ranges::job_name_problem(&q) {
+            Some(problem) => return Err(ApiError::bad_parameter("q", problem)),
+            None => Some(q),
+        },
     };
     let query = ListQuery {
         tenant,
