@@ -16,8 +16,9 @@ function grouped(text) {
   return sign + withGroups + (frac ? `.${frac}` : '');
 }
 
-/** A number with four significant digits, digits grouped by thousands; scientific
- *  (×10ⁿ) only below 1e-3 or from 1e12, where grouping would hide the magnitude. */
+/** A number with four significant digits (whole units from 1000 up), digits grouped by
+ *  thousands; scientific (×10ⁿ) only below 1e-3 or from 1e12, where grouping would hide
+ *  the magnitude. */
 export function fmt(x) {
   if (x === null || x === undefined) return '—';
   if (typeof x !== 'number') return String(x);
