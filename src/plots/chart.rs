@@ -202,6 +202,12 @@ impl<'a> Panel<'a> {
             .label_style((FONT, font(TICK_FONT)))
             .axis_desc_style((FONT, font(AXIS_FONT)))
             .draw()?;
+        // Marker labels go in the first of three rows from the top where they do not
+        // run into the previous label of that row; one that fits none is left out (its
+        // line still shows).
+        let plot_height = f64::from(chart.plotting_area().dim_in_pixel().1.max(1));
+        let row_step = (y1 - y0) * f64::from(TICK_FONT + 4) / plot_height;
+        let mut row_ends = [i32::MIN; 3];
         for m in self.markers.iter().filter(|m| (x0..=x1).contains(&m.x)) {
             chart.draw_series(DashedLineSeries::new(
                 [(m.x, y0), (m.x, y1)],
@@ -209,11 +215,16 @@ impl<'a> Panel<'a> {
                 4,
                 MARKER.stroke_width(1),
             ))?;
-            chart.draw_series(std::iter::once(Text::new(
-                m.label.clone(),
-                (m.x, y1),
-                (FONT, font(TICK_FONT)).into_font().color(&MARKER),
-            )))?;
+            let left = chart.backend_coord(&(m.x, y1)).0;
+            let right = left + text_width(m.label.chars().count(), TICK_FONT) as i32;
+            if let Some(row) = row_ends.iter().position(|&end| left > end + 4) {
+                row_ends[row] = right;
+                chart.draw_series(std::iter::once(Text::new(
+                    m.label.clone(),
+                    (m.x, y1 - row as f64 * row_step),
+                    (FONT, font(TICK_FONT)).into_font().color(&MARKER),
+                )))?;
+            }
         }
         // The series of largest amplitude first: a smaller one drawn over it stays in
         // sight (a balanced moment that rose would otherwise hide the unbalanced one).
@@ -608,7 +619,8 @@ mod tests {
     fn tick_counts_leave_room_between_labels() {
         assert_eq!(x_tick_count(300, 0.0, 1.0), 2);
         assert!(x_tick_count(900, 0.0, 5000.0) >= 5);
-        assert!(x_tick_count(900, 0.0, 2.5e6) <= 8);
+        // Longer labels, fewer ticks.
+        assert!(x_tick_count(400, 0.0, 2.5e6) < x_tick_count(400, 0.0, 5.0));
         assert_eq!(y_tick_count(100), 3);
         assert!(y_tick_count(600) >= 8);
     }
