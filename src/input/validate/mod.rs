@@ -83,6 +83,13 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
             ),
         );
     }
+    if let Some(problem) = doc
+        .name
+        .as_deref()
+        .and_then(super::ranges::job_name_problem)
+    {
+        ck.fail("/name", problem);
+    }
     let balance = balance::check_balance(&mut ck, &doc.balance, limits);
     let tradeoff = balance::check_tradeoff(&mut ck, doc.tradeoff.as_ref());
     let mounts = design::check_design(&mut ck, doc, limits);
