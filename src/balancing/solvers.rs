@@ -447,8 +447,9 @@ pub fn solve(
 /// optimum of a convex objective): when the run stops above `resume_above` (the optimum
 /// plus the tolerated gap), as Nelder–Mead can on a face of the box or in a kinked
 /// valley, it goes on with one more restarted Nelder–Mead phase in the sine-mapped
-/// coordinates from its best point, of at most [`DEFAULT_POLISH_ITERS`] iterations. The
-/// report counts them with the polish's iterations and restarts.
+/// coordinates from its best point, within the iterations and evaluations the run has
+/// left (`max_iters`, plus the polish's for a swarm). The report counts them with the
+/// polish's iterations and restarts.
 pub fn solve_toward(
     objective: &dyn Cost,
     bounds: &Bounds,
@@ -513,7 +514,7 @@ fn run_solver(
     let planned = match solver {
         Solver::ParticleSwarm if budget.polish => budget.max_iters + DEFAULT_POLISH_ITERS,
         _ => budget.max_iters,
-    } + resume_above.map_or(0, |_| DEFAULT_POLISH_ITERS);
+    };
     let run = Phase {
         objective,
         tracker: &tracker,
@@ -544,8 +545,10 @@ fn run_solver(
         }
     };
     let best = tracker.lock().expect("tracker lock").best;
+    // Within what is left of the run's iterations and evaluations: the caps hold.
     if resume_above.is_some_and(|above| best > above)
         && !free.is_empty()
+        && iteration() < planned
         && evaluations.load(Ordering::Relaxed) < budget.max_evaluations
     {
         let before = iteration();
@@ -554,7 +557,7 @@ fn run_solver(
             ?resume_above,
             "resuming a run that stopped short of the optimum"
         );
-        let (_, r) = run.nelder_mead(mapping(true), before + DEFAULT_POLISH_ITERS)?;
+        let (_, r) = run.nelder_mead(mapping(true), planned)?;
         restarts += r + 1;
         polish_iterations += iteration() - before;
     }
