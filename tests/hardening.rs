@@ -589,7 +589,29 @@ async fn running_jobs_share_a_memory_budget_and_give_memory_back() {
     println!(
         "estimate {estimate_mb} MB per job, budget {budget} MB: at most {most_running} running; resident {before:.0} MB before, {after:.0} MB after both"
     );
-    assert_eq!(most_running, 1);
+    // The guarantee: the two jobs never computed at the same time. A worker learns a job's
+    // estimate by claiming it, so a job that does not fit shows `running` for the moment
+    // between its claim and its return to the queue (`most_running` may read 2); that
+    // claim is refunded and leaves the job unstarted, so each record's started_at is the
+    // claim it ran under.
+    let mut spans = Vec::new();
+    for id in &ids {
+        let record = s.job(id).await;
+        let at = |field: &str| {
+            chrono::DateTime::parse_from_rfc3339(
+                record[field]
+                    .as_str()
+                    .unwrap_or_else(|| panic!("{field} of {record}")),
+            )
+            .unwrap()
+        };
+        spans.push((at("started_at"), at("finished_at")));
+    }
+    spans.sort();
+    assert!(
+        spans[0].1 <= spans[1].0,
+        "the jobs computed at the same time: {spans:?}"
+    );
     assert!(after < before + estimate_mb as f64, "{before} → {after}");
     // A job that could never fit is refused at submit.
     let p = s

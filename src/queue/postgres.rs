@@ -424,7 +424,7 @@ impl JobStore for PgStore {
     async fn release(&self, id: &str, attempt: i64, how: Release) -> StoreResult<bool> {
         let done = sqlx::query(
             "UPDATE jobs SET status = 'queued', attempt = attempt + $4, lease_owner = NULL, lease_expires_at = NULL,
-                    updated_at = $1
+                    started_at = CASE WHEN attempt + $4 = 0 THEN NULL ELSE started_at END, updated_at = $1
              WHERE id = $2 AND attempt = $3 AND status = 'running'",
         )
         .bind(now_ms())

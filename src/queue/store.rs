@@ -192,6 +192,8 @@ impl StoredResult {
 /// Whether a released job's attempt counts toward `--max-attempts`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Release {
+    /// The claim does not count: its attempt is given back, and a job it was the first
+    /// claim of is left unstarted (no `started_at`).
     Refunded,
     Counted,
 }
