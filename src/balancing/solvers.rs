@@ -440,7 +440,7 @@ pub fn solve(
     budget: &SolverBudget,
     control: &Control,
 ) -> Result<SolverReport, SolveError> {
-    run_solver(objective, bounds, initial, solver, budget, control, None)
+    solve_toward(objective, bounds, initial, solver, budget, control, None)
 }
 
 /// [`solve`] for an objective whose minimum over the box is known (the certified
@@ -451,26 +451,6 @@ pub fn solve(
 /// left (`max_iters`, plus the polish's for a swarm). The report counts them with the
 /// polish's iterations and restarts.
 pub fn solve_toward(
-    objective: &dyn Cost,
-    bounds: &Bounds,
-    initial: &[f64],
-    solver: Solver,
-    budget: &SolverBudget,
-    control: &Control,
-    resume_above: f64,
-) -> Result<SolverReport, SolveError> {
-    run_solver(
-        objective,
-        bounds,
-        initial,
-        solver,
-        budget,
-        control,
-        Some(resume_above),
-    )
-}
-
-fn run_solver(
     objective: &dyn Cost,
     bounds: &Bounds,
     initial: &[f64],

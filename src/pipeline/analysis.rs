@@ -117,22 +117,18 @@ pub fn analyse(
             Some(settle_s) => Start::Rest { settle_s },
             None => Start::PeriodicSteadyState,
         };
-        out.verification = Some(vibration::verification(
-            &system,
-            &discretised,
-            &excitation(&d, masses),
-            revolution,
-            start,
-            v.window_s,
-        )?);
-        out.verification_unbalanced = Some(vibration::verification(
-            &system,
-            &discretised,
-            &excitation(&d, &vec![0.0; masses.len()]),
-            revolution,
-            start,
-            v.window_s,
-        )?);
+        let verify = |masses: &[f64]| {
+            vibration::verification(
+                &system,
+                &discretised,
+                &excitation(&d, masses),
+                revolution,
+                start,
+                v.window_s,
+            )
+        };
+        out.verification = Some(verify(masses)?);
+        out.verification_unbalanced = Some(verify(&vec![0.0; masses.len()])?);
     }
     if settings.modal {
         out.modal = Some(modal);

@@ -121,7 +121,7 @@ pub fn optimise(
         settings.solver,
         &settings.budget,
         control,
-        resume_above,
+        Some(resume_above),
     )?;
     let design = super::tradeoff::fixed_design(job, &solver.masses);
     Ok(Optimisation {

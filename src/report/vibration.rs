@@ -555,6 +555,13 @@ impl VibrationSections {
     ) -> VibrationSections {
         let analysis = document.analysis.settings().unwrap_or_default();
         let settings = &job.analysis;
+        let verification_rpm = || {
+            analysis
+                .verification
+                .settings()
+                .and_then(|v| v.rpm)
+                .expect("the canonical document resolves the verification speed")
+        };
         VibrationSections {
             modal: outcome
                 .modal
@@ -592,22 +599,14 @@ impl VibrationSections {
                     };
                     ResponseSection::new(r, &profile, &options)
                 }),
-            verification: outcome.verification.as_ref().map(|v| {
-                let rpm = analysis
-                    .verification
-                    .settings()
-                    .and_then(|v| v.rpm)
-                    .expect("the canonical document resolves the verification speed");
-                VerificationSection::new(v, rpm, Case::Balanced)
-            }),
-            verification_unbalanced: outcome.verification_unbalanced.as_ref().map(|v| {
-                let rpm = analysis
-                    .verification
-                    .settings()
-                    .and_then(|v| v.rpm)
-                    .expect("the canonical document resolves the verification speed");
-                VerificationSection::new(v, rpm, Case::Unbalanced)
-            }),
+            verification: outcome
+                .verification
+                .as_ref()
+                .map(|v| VerificationSection::new(v, verification_rpm(), Case::Balanced)),
+            verification_unbalanced: outcome
+                .verification_unbalanced
+                .as_ref()
+                .map(|v| VerificationSection::new(v, verification_rpm(), Case::Unbalanced)),
         }
     }
 }
