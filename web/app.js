@@ -143,10 +143,11 @@ function getAt(doc, pointer) {
 function setAt(doc, pointer, value) {
   const keys = pointerTokens(pointer);
   let node = doc;
-  for (const key of keys.slice(0, -1)) {
-    if (node[key] === null || typeof node[key] !== 'object') node[key] = {};
+  keys.slice(0, -1).forEach((key, i) => {
+    // A missing list (a speed range, six frequencies) is made a list, not an object.
+    if (node[key] === null || typeof node[key] !== 'object') node[key] = /^\d+$/.test(keys[i + 1]) ? [] : {};
     node = node[key];
-  }
+  });
   const last = keys[keys.length - 1];
   if (value === undefined) delete node[last];
   else node[last] = value;
@@ -203,10 +204,13 @@ function fieldValue(el) {
       return Number(el.value);
     case 'int-enum':
       return Number(el.value);
+    case 'int-list':
+      return el.value.split(/[\s,;]+/).filter((t) => t !== '').map(Number);
     case 'text':
       if (el.value.trim() === '' && 'optional' in el.dataset) return undefined;
       return el.value;
     default:
+      if (el.value === '' && 'optional' in el.dataset) return undefined;
       return el.value;
   }
 }
@@ -218,6 +222,9 @@ function showField(el, value) {
       break;
     case 'toggle':
       el.checked = value !== false && state.doc.analysis !== false;
+      break;
+    case 'int-list':
+      el.value = Array.isArray(value) ? value.join(', ') : '';
       break;
     default:
       el.value = value === undefined || value === null ? '' : String(value);
@@ -263,14 +270,22 @@ function input(pointer, kind, label, value, options = {}) {
   let el;
   if (options.options) {
     el = document.createElement('select');
-    for (const option of options.options) el.add(new Option(String(option), String(option)));
+    for (const option of options.options) {
+      const [value, text] = Array.isArray(option) ? option : [option, option];
+      el.add(new Option(String(text), String(value)));
+    }
   } else {
     el = document.createElement('input');
-    el.type = kind === 'text' ? 'text' : 'number';
+    el.type = kind === 'text' || kind === 'int-list' ? 'text' : 'number';
     if (kind === 'number') el.step = 'any';
+    if (kind === 'integer') el.step = '1';
     if (options.min !== undefined) el.min = String(options.min);
+    if (options.max !== undefined) el.max = String(options.max);
     if (options.placeholder) el.placeholder = options.placeholder;
   }
+  // Open ends of a range (a frequency above 0, a margin below 100 %).
+  if (options.above !== undefined) el.dataset.above = String(options.above);
+  if (options.below !== undefined) el.dataset.below = String(options.below);
   el.dataset.pointer = pointer;
   el.dataset.kind = kind;
   if (options.optional) el.dataset.optional = '';
@@ -343,23 +358,216 @@ function renderVariables() {
   }));
 }
 
-/** The objective's terms by name, as the form shows them. */
-const TERM_LABELS = {
-  decoupling: 'Decoupling', frequency_windows: 'Frequency windows', order_margin: 'Order margin',
-  transmitted_force: 'Transmitted force', match: 'Frequency match', static_deflection: 'Static deflection',
-};
+/** The six degrees of freedom of the block, as the job document names them. */
+const DOFS = ['x', 'y', 'z', 'rx', 'ry', 'rz'];
+/** Gravity in the engine frame when a static-deflection term gives none (m/s², −y). */
+const DEFAULT_GRAVITY = [0, -9.81, 0];
+const OBJECTIVE = '/mounts_design/objective';
 
-/** A weight field per term the mount design's objective has (absent: the default, 1). */
-function renderTerms() {
+/** The objective's terms as the form shows them: what each means, the settings a newly
+ *  ticked one starts from (the server has defaults only for the weight, 1, the
+ *  transmitted-force speed, the CS speed, and gravity) and its fields. */
+const TERMS = [
+  {
+    key: 'decoupling',
+    label: 'Decoupling',
+    hint: 'The mode with the largest share of a DOF’s kinetic energy keeps at least the target share of it.',
+    start: () => ({ targets: [{ dof: 'y', min_energy_pct: 80 }] }),
+    fields: (at, t) => [rowsTable({
+      at: `${at}/targets`, items: t.targets, noun: 'decoupling target', add: 'Add target', max: 6,
+      columns: [
+        { key: 'dof', head: 'DOF', label: 'DOF', kind: 'enum', options: DOFS },
+        { key: 'min_energy_pct', head: 'Min energy share (%)', label: 'min energy share (%)', kind: 'number', min: 0, max: 100 },
+      ],
+      fresh: (items) => ({ dof: DOFS.find((d) => !items.some((x) => x && x.dof === d)) || 'x', min_energy_pct: 80 }),
+    })],
+  },
+  {
+    key: 'frequency_windows',
+    label: 'Frequency windows',
+    hint: 'A mode’s frequency stays between min and max. Name the mode by a DOF (the mode with the largest energy share in it) or by its rank in ascending frequency, one of the two.',
+    start: () => ({ windows: [{ dof: 'y', min_hz: 30, max_hz: 40 }] }),
+    fields: (at, t) => [rowsTable({
+      at: `${at}/windows`, items: t.windows, noun: 'frequency window', add: 'Add window', max: 64,
+      columns: [
+        { key: 'dof', head: 'Mode of DOF', label: 'mode of DOF', kind: 'enum', options: [['', '—'], ...DOFS], optional: true },
+        { key: 'mode', head: 'or mode no. (1–6)', label: 'mode number', kind: 'integer', min: 1, max: 6, optional: true },
+        { key: 'min_hz', head: 'Min (Hz)', label: 'min (Hz)', kind: 'number', above: 0 },
+        { key: 'max_hz', head: 'Max (Hz)', label: 'max (Hz)', kind: 'number', above: 0 },
+      ],
+      fresh: (items) => {
+        const last = items[items.length - 1];
+        return last && typeof last === 'object' ? structuredClone(last) : { dof: 'z', min_hz: 10, max_hz: 20 };
+      },
+    })],
+  },
+  {
+    key: 'order_margin',
+    label: 'Order margin',
+    hint: 'No mode within ±margin of an excitation order k·rpm/60 for a crank speed in the range.',
+    start: () => ({ orders: [1, 2], rpm_range: [1000, 3000], margin_pct: 10 }),
+    fields: (at, t) => [grid(
+      labelled('Orders (whole numbers, comma separated)', input(`${at}/orders`, 'int-list', 'order margin orders', t.orders, { placeholder: 'e.g. 1, 2, 4' })),
+      labelled('Speed range from (rpm)', input(`${at}/rpm_range/0`, 'number', 'order margin speed range from (rpm)', pick(t.rpm_range, 0), { min: 0, max: 1e6 })),
+      labelled('Speed range to (rpm)', input(`${at}/rpm_range/1`, 'number', 'order margin speed range to (rpm)', pick(t.rpm_range, 1), { min: 0, max: 1e6 })),
+      labelled('Margin (%)', input(`${at}/margin_pct`, 'number', 'order margin margin (%)', t.margin_pct, { min: 0, below: 100 })),
+    )],
+  },
+  {
+    key: 'transmitted_force',
+    label: 'Transmitted force',
+    hint: 'The RMS force the mounts put on the ground at one crank speed, relative to the initial design’s.',
+    start: () => ({}),
+    fields: (at, t) => [grid(
+      labelled('Crank speed (rpm)', input(`${at}/rpm`, 'number', 'transmitted force crank speed (rpm)', t.rpm, {
+        above: 0, max: 1e6, optional: true, placeholder: `CS speed (${pick(pick(state.doc.speeds, 'cs'), 'rpm') ?? 'default'} rpm)`,
+      })),
+    )],
+  },
+  {
+    key: 'match',
+    label: 'Frequency match',
+    hint: 'The six modes’ frequencies, in ascending order, match measured ones.',
+    start: () => ({ frequencies_hz: [5, 7, 9, 11, 13, 15] }),
+    fields: (at, t) => [grid(...[0, 1, 2, 3, 4, 5].map((r) => labelled(`Measured mode ${r + 1} (Hz)`,
+      input(`${at}/frequencies_hz/${r}`, 'number', `measured frequency of mode ${r + 1} (Hz)`, pick(t.frequencies_hz, r), { above: 0, max: 1e6 }))))],
+  },
+  {
+    key: 'static_deflection',
+    label: 'Static deflection',
+    hint: 'No mount sags more than the limit under the block’s weight.',
+    start: () => ({ max_mm: 5, gravity_m_s2: [...DEFAULT_GRAVITY] }),
+    fields: (at, t) => [grid(
+      labelled('Largest deflection (mm)', input(`${at}/max_mm`, 'number', 'largest static deflection (mm)', t.max_mm, { above: 0, max: 1e6 })),
+      ...['x', 'y', 'z'].map((axis, i) => labelled(`Gravity ${axis} (m/s²)`,
+        input(`${at}/gravity_m_s2/${i}`, 'number', `gravity ${axis} (m/s²)`, pick(t.gravity_m_s2, i), {
+          min: -1000, max: 1000, placeholder: String(DEFAULT_GRAVITY[i]),
+        }))),
+    )],
+  },
+];
+
+/** `value[key]` when value is an object or array, else undefined. */
+function pick(value, key) {
+  return value !== null && typeof value === 'object' ? value[key] : undefined;
+}
+
+function grid(...children) {
+  const div = document.createElement('div');
+  div.className = 'grid';
+  div.append(...children);
+  return div;
+}
+
+function labelled(text, el) {
+  const label = document.createElement('label');
+  label.append(text, el);
+  return label;
+}
+
+/** A table of list rows (a term's targets or windows) with Add and Remove, as the
+ *  counterweight rows have; a list keeps at least one row (untick the term to drop it). */
+function rowsTable({ at, items, noun, add, max, columns, fresh }) {
+  const list = Array.isArray(items) ? items : [];
+  const wrap = document.createElement('div');
+  wrap.className = 'table-wrap';
+  const table = document.createElement('table');
+  table.className = 'cw-table';
+  table.dataset.rows = at;
+  const head = document.createElement('tr');
+  for (const c of [...columns.map((c) => c.head), null]) {
+    const th = document.createElement('th');
+    th.scope = 'col';
+    if (c) th.textContent = c;
+    else th.innerHTML = '<span class="visually-hidden">Remove</span>';
+    head.append(th);
+  }
+  const thead = document.createElement('thead');
+  thead.append(head);
+  const tbody = document.createElement('tbody');
+  list.forEach((item, i) => {
+    const tr = document.createElement('tr');
+    for (const c of columns) {
+      const td = document.createElement('td');
+      td.append(input(`${at}/${i}/${c.key}`, c.kind, `${noun} ${i + 1} ${c.label}`, pick(item, c.key), c));
+      tr.append(td);
+    }
+    const td = document.createElement('td');
+    if (list.length > 1) {
+      td.append(removeButton(`remove ${noun} ${i + 1}`, () => {
+        list.splice(i, 1);
+        writeJson();
+        renderForm();
+      }));
+    }
+    tr.append(td);
+    tbody.append(tr);
+  });
+  table.append(thead, tbody);
+  wrap.append(table);
+  const button = document.createElement('button');
+  button.type = 'button';
+  button.className = 'secondary small';
+  button.textContent = add;
+  button.disabled = list.length >= max;
+  button.addEventListener('click', () => {
+    const now = getAt(state.doc, at);
+    if (Array.isArray(now)) now.push(fresh(now));
+    else setAt(state.doc, at, [fresh([])]);
+    writeJson();
+    renderForm();
+  });
+  return [wrap, button];
+}
+
+function objectiveOf(doc) {
+  const design = doc.mounts_design;
+  return design && design.objective && typeof design.objective === 'object' ? design.objective : {};
+}
+
+/** Ticks a term on (with the settings it starts from) or off. */
+function setTerm(key, on) {
+  if (!state.doc.mounts_design || typeof state.doc.mounts_design !== 'object') state.doc.mounts_design = {};
   const design = state.doc.mounts_design;
-  const objective = design && design.objective && typeof design.objective === 'object' ? design.objective : {};
-  $('term-fields').replaceChildren(...Object.keys(objective).map((key) => {
-    const label = document.createElement('label');
-    label.append(`${TERM_LABELS[key] || key}: weight`);
-    const el = input(`/mounts_design/objective/${key}/weight`, 'number', `${TERM_LABELS[key] || key} weight`,
-      objective[key] ? objective[key].weight : undefined, { min: 0, optional: true, placeholder: '1 (default)' });
-    label.append(el);
-    return label;
+  const objective = objectiveOf(state.doc);
+  if (on && objective[key] === undefined) objective[key] = TERMS.find((t) => t.key === key).start();
+  if (!on) delete objective[key];
+  design.objective = ordered(objective, TERMS.map((t) => t.key));
+  writeJson();
+  renderForm();
+}
+
+/** A box per term: ticked, its weight and its own settings; unticked, what it means. */
+function renderTerms() {
+  const objective = objectiveOf(state.doc);
+  $('term-fields').replaceChildren(...TERMS.map((term) => {
+    const settings = objective[term.key];
+    const on = settings !== undefined;
+    const box = document.createElement('fieldset');
+    box.className = 'term';
+    box.dataset.term = term.key;
+    const legend = document.createElement('legend');
+    const check = document.createElement('label');
+    check.className = 'check';
+    const toggle = document.createElement('input');
+    toggle.type = 'checkbox';
+    toggle.checked = on;
+    toggle.dataset.term = term.key;
+    toggle.setAttribute('aria-label', `use the term ${term.label.toLowerCase()}`);
+    toggle.addEventListener('change', () => setTerm(term.key, toggle.checked));
+    check.append(toggle, term.label);
+    legend.append(check);
+    const hint = document.createElement('p');
+    hint.className = 'hint';
+    hint.textContent = term.hint;
+    box.append(legend, hint);
+    if (!on) return box;
+    const t = settings !== null && typeof settings === 'object' ? settings : {};
+    const at = `${OBJECTIVE}/${term.key}`;
+    box.append(grid(labelled(`${term.label}: weight`, input(`${at}/weight`, 'number', `${term.label} weight`, t.weight,
+      { min: 0, max: 1e6, optional: true, placeholder: '1 (default)' }))));
+    for (const part of term.fields(at, t)) box.append(...[part].flat());
+    return box;
   }));
 }
 
@@ -376,9 +584,25 @@ function onFieldInput(event) {
     renderForm();
     return;
   } else {
+    const gravity = /^(.*\/static_deflection\/gravity_m_s2)\/\d$/.exec(el.dataset.pointer);
+    if (gravity && !Array.isArray(getAt(state.doc, gravity[1]))) setAt(state.doc, gravity[1], [...DEFAULT_GRAVITY]);
     setAt(state.doc, el.dataset.pointer, fieldValue(el));
+    oneTarget(el);
   }
   writeJson();
+}
+
+/** A frequency window names its mode by a DOF or by a rank: setting one clears the other. */
+function oneTarget(el) {
+  const m = /^(\/mounts_design\/objective\/frequency_windows\/windows\/\d+)\/(dof|mode)$/.exec(el.dataset.pointer);
+  if (!m || fieldValue(el) === undefined) return;
+  const other = `${m[1]}/${m[2] === 'dof' ? 'mode' : 'dof'}`;
+  setAt(state.doc, other, undefined);
+  const otherEl = form.querySelector(`[data-pointer="${CSS.escape(other)}"]`);
+  if (otherEl) {
+    showField(otherEl, undefined);
+    clearFieldError(otherEl);
+  }
 }
 
 /** `analysis` may be `true`, `false` or an object of switches; a click makes it an object. */
@@ -452,6 +676,84 @@ function humanize(detail) {
     .replace(/\b([a-z]+)_(mm|deg|rpm|hz|s|kg)\b/g, (_, w, unit) => `${w.replace(/_/g, ' ')} (${unit === 'deg' ? '°' : unit})`);
 }
 
+/** The rules between a term's fields, in words with this document's values. Each names
+ *  the field to mark (the one edited, if it is one of them) and the pointer and rule the
+ *  server reports it under, so a 422 of the same rule reads the same. */
+function termErrors() {
+  const o = objectiveOf(state.doc);
+  const errors = [];
+  const num = (v) => typeof v === 'number' && Number.isFinite(v);
+  const mark = (candidates, fallback) => (candidates.includes(state.edited) ? state.edited : fallback);
+  const windows = pick(o.frequency_windows, 'windows');
+  if (Array.isArray(windows)) {
+    windows.forEach((w, i) => {
+      if (!w || typeof w !== 'object') return;
+      const at = `${OBJECTIVE}/frequency_windows/windows/${i}`;
+      if (num(w.min_hz) && num(w.max_hz) && w.max_hz <= w.min_hz) {
+        errors.push({
+          server: at, rule: 'interval_order', pointer: mark([`${at}/min_hz`, `${at}/max_hz`], `${at}/max_hz`),
+          detail: `Frequency window ${i + 1} must keep min < max; here min ${fmt(w.min_hz)} Hz, max ${fmt(w.max_hz)} Hz.`,
+        });
+      }
+      if ((w.dof === undefined) === (w.mode === undefined)) {
+        errors.push({
+          server: at, rule: 'window_target', pointer: mark([`${at}/dof`, `${at}/mode`], `${at}/dof`),
+          detail: `Frequency window ${i + 1}: name its mode by a DOF or by a mode number (1–6), one of the two.`,
+        });
+      }
+    });
+  }
+  const margin = o.order_margin;
+  if (margin && typeof margin === 'object') {
+    const at = `${OBJECTIVE}/order_margin`;
+    const orders = margin.orders;
+    if (!Array.isArray(orders) || orders.length < 1 || orders.length > 64 || !orders.every((k) => Number.isInteger(k) && k >= 1 && k <= 64)) {
+      errors.push({
+        server: `${at}/orders`, pointer: `${at}/orders`,
+        detail: 'Order margin orders: one to 64 whole numbers from 1 to 64, separated by commas.',
+      });
+    }
+    const r = margin.rpm_range;
+    if (Array.isArray(r) && num(r[0]) && num(r[1]) && r[1] <= r[0]) {
+      errors.push({
+        server: `${at}/rpm_range`, rule: 'interval_order', pointer: mark([`${at}/rpm_range/0`, `${at}/rpm_range/1`], `${at}/rpm_range/1`),
+        detail: `The order margin's speed range must keep from < to; here from ${fmt(r[0])} rpm, to ${fmt(r[1])} rpm.`,
+      });
+    }
+  }
+  const measured = pick(o.match, 'frequencies_hz');
+  if (Array.isArray(measured) && measured.every(num)) {
+    const first = measured.findIndex((v, i) => i > 0 && v < measured[i - 1]);
+    if (first > 0) {
+      const at = `${OBJECTIVE}/match/frequencies_hz`;
+      errors.push({
+        server: at, rule: 'ascending', pointer: mark(measured.map((_, i) => `${at}/${i}`), `${at}/${first}`),
+        detail: `The measured frequencies must ascend, as the modes do; here ${measured.map(fmt).join(', ')} Hz.`,
+      });
+    }
+  }
+  const used = TERMS.filter((t) => o[t.key] !== undefined);
+  if (used.length === 0) {
+    errors.push({ server: OBJECTIVE, rule: 'terms_required', pointer: OBJECTIVE, detail: 'Tick at least one of the objective’s terms.' });
+  } else if (used.every((t) => pick(o[t.key], 'weight') === 0)) {
+    const weights = used.map((t) => `${OBJECTIVE}/${t.key}/weight`);
+    errors.push({
+      server: OBJECTIVE, rule: 'weights_not_both_zero', pointer: mark(weights, weights[0]),
+      detail: 'The terms’ weights must not all be zero: the objective would be constant.',
+    });
+  }
+  return errors;
+}
+
+/** A server error of a rule between a term's fields, as the page words it (null when it
+ *  is none of those). */
+function termError(e) {
+  if (!(e.pointer || '').startsWith(OBJECTIVE)) return null;
+  const order = /^(.*\/order_margin\/orders)\/\d+$/.exec(e.pointer);
+  const at = order ? order[1] : e.pointer;
+  return termErrors().find((l) => l.server === at && (l.rule === undefined || l.rule === e.rule)) || null;
+}
+
 /** Errors of one rule between the bounds of a counterweight become one, on the field
  *  the user edited (or the first one named), worded with the values. */
 function regroup(errors) {
@@ -464,6 +766,13 @@ function regroup(errors) {
       seen.add(m[1]);
       const edited = new RegExp(`^/counterweights/${m[1]}/(min_kg|initial_kg|max_kg)$`).test(state.edited || '');
       out.push({ pointer: edited ? state.edited : e.pointer, detail: boundsMessage(Number(m[1])), rule: e.rule });
+      continue;
+    }
+    const term = termError(e);
+    if (term) {
+      if (seen.has(term.pointer)) continue;
+      seen.add(term.pointer);
+      out.push({ pointer: term.pointer, detail: term.detail, rule: e.rule });
       continue;
     }
     out.push({ ...e, detail: humanize(e.detail || '') });
@@ -490,6 +799,11 @@ function localErrors() {
     else if (kind === 'integer' && !Number.isInteger(v)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: a whole number is required.` });
     else if (el.min !== '' && v < Number(el.min)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: at least ${el.min}.` });
     else if (el.max !== '' && v > Number(el.max)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: at most ${el.max}.` });
+    else if (el.dataset.above !== undefined && v <= Number(el.dataset.above)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: more than ${el.dataset.above}.` });
+    else if (el.dataset.below !== undefined && v >= Number(el.dataset.below)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: less than ${el.dataset.below}.` });
+  }
+  if (!$('mounts-group').hidden) {
+    for (const e of termErrors()) if (!errors.some((x) => x.pointer === e.pointer)) errors.push(e);
   }
   const weights = Array.isArray(state.doc.counterweights) ? state.doc.counterweights : [];
   weights.forEach((cw, i) => {
