@@ -429,6 +429,87 @@ describe('portal page', () => {
     await page.screenshot({ path: join(SHOTS, 'portal-mounts.png'), fullPage: true });
   });
 
+  it('sets the terms\' own settings from the form, checks them in words and restores them from the job\'s address', { timeout: 150_000 }, async () => {
+    await resetForm();
+    await page.selectOption('[data-pointer="/kind"]', 'mounts');
+    const O = '/mounts_design/objective';
+    const W = `${O}/frequency_windows/windows`;
+    const field = (pointer) => `[data-pointer="${pointer}"]`;
+    assert.equal(await page.inputValue(field(`${W}/0/dof`)), 'y', 'the example window');
+    assert.ok(await page.isChecked('input[data-term="frequency_windows"]'));
+    assert.ok(!(await page.isChecked('input[data-term="static_deflection"]')));
+    await page.fill(field(`${W}/0/max_hz`), '42');
+    await page.click('fieldset[data-term="frequency_windows"] button:has-text("Add window")');
+    assert.equal(await page.locator('table[data-rows$="/windows"] tbody tr').count(), 2);
+    await page.fill(field(`${W}/1/mode`), '1');
+    assert.equal(await page.inputValue(field(`${W}/1/dof`)), '', 'a mode number clears the DOF');
+    await page.fill(field(`${W}/1/min_hz`), '4');
+    await page.fill(field(`${W}/1/max_hz`), '3');
+    // Checked in the browser before anything is sent, on the field edited, in words.
+    const posts = [];
+    const record = (request) => {
+      if (request.method() === 'POST' && new URL(request.url()).pathname === '/v1/jobs') posts.push(request.url());
+    };
+    page.on('request', record);
+    await page.click('#submit');
+    await page.waitForSelector(`${field(`${W}/1/max_hz`)}[aria-invalid="true"]`);
+    const marked = await page.$$eval('[aria-invalid="true"]', (els) => els.map((e) => e.dataset.pointer));
+    assert.deepEqual(marked, [`${W}/1/max_hz`]);
+    assert.match(await page.textContent(`td:has(${field(`${W}/1/max_hz`)}) .field-error`),
+      /Frequency window 2 must keep min < max; here min 4 Hz, max 3 Hz/);
+    page.off('request', record);
+    assert.deepEqual(posts, [], 'nothing was sent');
+    await page.fill(field(`${W}/1/max_hz`), '25');
+    // Two more terms ticked on and set; their settings start where a designer would.
+    await page.check('input[data-term="static_deflection"]');
+    assert.equal(await page.inputValue(field(`${O}/static_deflection/gravity_m_s2/1`)), '-9.81');
+    await page.fill(field(`${O}/static_deflection/max_mm`), '8');
+    await page.check('input[data-term="order_margin"]');
+    await page.fill(field(`${O}/order_margin/orders`), '1, 2, 4');
+    await page.fill(field(`${O}/order_margin/margin_pct`), '5');
+    await page.fill(field(`${O}/order_margin/rpm_range/1`), '2500');
+    await page.fill(field('/mounts_design/max_iters'), '5');
+    await page.fill(field('/mounts_design/swarm_size'), '4');
+    await page.fill(field('/name'), `e2e mounts terms ${RUN}`);
+    const windows = [{ dof: 'y', min_hz: 30, max_hz: 42 }, { mode: 1, min_hz: 4, max_hz: 25 }];
+    assert.deepEqual((await jsonDocument()).mounts_design.objective.frequency_windows.windows, windows);
+    await page.locator('#mounts-group').screenshot({ path: join(SHOTS, 'portal-mount-terms.png') });
+    jobs.terms = await submitAndWaitFinished('succeeded');
+
+    const response = await fetch(`${BASE}/v1/jobs/${jobs.terms}/document`);
+    assert.equal(response.status, 200);
+    const objective = (await response.json()).mounts_design.objective;
+    assert.deepEqual(objective.frequency_windows.windows, windows, 'the windows as the form set them');
+    assert.equal(objective.static_deflection.max_mm, 8);
+    assert.deepEqual(objective.static_deflection.gravity_m_s2, [0, -9.81, 0]);
+    assert.deepEqual(objective.order_margin.orders, [1, 2, 4]);
+    assert.equal(objective.order_margin.margin_pct, 5);
+    assert.deepEqual(objective.order_margin.rpm_range, [1000, 2500]);
+    await page.waitForSelector('#results:not([hidden]) table[data-table="mount-terms"]');
+    assert.ok((await tableRows('mount-terms')).length >= 4, 'four terms in the result');
+
+    await resetForm();
+    assert.equal(await page.inputValue(field('/kind')), 'balance');
+    await page.goto(`${BASE}/?job=${jobs.terms}`);
+    await page.reload();
+    await page.waitForSelector('form[data-ready="true"]');
+    await page.waitForFunction((p) => document.querySelector(p) !== null, field(`${W}/1/mode`));
+    assert.equal(await page.inputValue(field('/kind')), 'mounts');
+    assert.equal(await page.inputValue(field(`${W}/0/dof`)), 'y');
+    assert.equal(await page.inputValue(field(`${W}/0/max_hz`)), '42');
+    assert.equal(await page.inputValue(field(`${W}/1/dof`)), '');
+    assert.equal(await page.inputValue(field(`${W}/1/mode`)), '1');
+    assert.equal(await page.inputValue(field(`${W}/1/min_hz`)), '4');
+    assert.equal(await page.inputValue(field(`${W}/1/max_hz`)), '25');
+    assert.ok(await page.isChecked('input[data-term="static_deflection"]'));
+    assert.equal(await page.inputValue(field(`${O}/static_deflection/max_mm`)), '8');
+    assert.equal(await page.inputValue(field(`${O}/static_deflection/gravity_m_s2/1`)), '-9.81');
+    assert.equal(await page.inputValue(field(`${O}/order_margin/orders`)), '1, 2, 4');
+    assert.equal(await page.inputValue(field(`${O}/order_margin/margin_pct`)), '5');
+    assert.equal(await page.inputValue(field(`${O}/order_margin/rpm_range/1`)), '2500');
+    assert.ok(!(await page.isChecked('input[data-term="decoupling"]')), 'a term the job did not use stays off');
+  });
+
   it('pages through the job list beyond twenty', { timeout: 60_000 }, async () => {
     const quick = { preset: 'paper', analysis: false, sample_rate_hz: 2000, name: 'paging' };
     await Promise.all(Array.from({ length: 21 }, () => fetch(`${BASE}/v1/jobs`, {

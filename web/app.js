@@ -479,7 +479,12 @@ function rowsTable({ at, items, noun, add, max, columns, fresh }) {
     const th = document.createElement('th');
     th.scope = 'col';
     if (c) th.textContent = c;
-    else th.innerHTML = '<span class="visually-hidden">Remove</span>';
+    else {
+      const hidden = document.createElement('span');
+      hidden.className = 'visually-hidden';
+      hidden.textContent = 'Remove';
+      th.append(hidden);
+    }
     head.append(th);
   }
   const thead = document.createElement('thead');
