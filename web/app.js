@@ -569,9 +569,13 @@ function renderTerms() {
     if (!on) return box;
     const t = settings !== null && typeof settings === 'object' ? settings : {};
     const at = `${OBJECTIVE}/${term.key}`;
-    box.append(grid(labelled(`${term.label}: weight`, input(`${at}/weight`, 'number', `${term.label} weight`, t.weight,
-      { min: 0, max: 1e6, optional: true, placeholder: '1 (default)' }))));
-    for (const part of term.fields(at, t)) box.append(...[part].flat());
+    const weight = labelled(`${term.label}: weight`, input(`${at}/weight`, 'number', `${term.label} weight`, t.weight,
+      { min: 0, max: 1e6, optional: true, placeholder: '1 (default)' }));
+    const parts = term.fields(at, t).flat();
+    // The weight leads the term's first row of fields, or a row of its own above a table.
+    if (parts[0] && parts[0].classList.contains('grid')) parts[0].prepend(weight);
+    else parts.unshift(grid(weight));
+    box.append(...parts);
     return box;
   }));
 }
