@@ -10,9 +10,8 @@
 
 use super::space::mount_matrices;
 use crate::domain::Mount;
-use crate::vibration::point_transform;
+use crate::vibration::{forward_fft, point_transform};
 use nalgebra::{Complex, Matrix6, SMatrix, Vector6};
-use rustfft::FftPlanner;
 use std::f64::consts::PI;
 
 type C64 = Complex<f64>;
@@ -36,7 +35,7 @@ impl Harmonics {
     /// constant step) lasting `t_period` (s).
     pub fn new(period: &[[f64; 6]], t_period: f64) -> Harmonics {
         let np = period.len();
-        let fft = FftPlanner::new().plan_fft_forward(np);
+        let fft = forward_fft(np);
         let spectra: Vec<Vec<C64>> = (0..6)
             .map(|j| {
                 let mut buf: Vec<C64> = period.iter().map(|f| C64::new(f[j], 0.0)).collect();

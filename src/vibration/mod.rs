@@ -35,5 +35,7 @@ pub use frf::{
 pub use matrices::{MountMatrices, System, point_transform};
 pub use modal::{Modal, Mode, modal};
 pub use response::{Discretised, mount_forces, simulate};
-pub use signal::{ChannelStats, SpectralPeak, Spectrum, SpectrumOptions, amplitude_spectrum};
+pub use signal::{
+    ChannelStats, SpectralPeak, Spectrum, SpectrumOptions, amplitude_spectrum, forward_fft,
+};
 pub use verification::{Start, Verification, settling_time_s, verification};

@@ -2,8 +2,36 @@
 //! (the RMS: sqrt of the mean of squares over the samples), and the Hann-windowed
 //! amplitude spectrum of a steady window with its dominant peaks (paper Fig. 10).
 
-use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
+use rustfft::{Fft, FftPlanner};
+use std::cell::RefCell;
+use std::sync::Arc;
+
+/// Distinct lengths a thread's planner keeps plans for before it starts afresh (a plan
+/// holds O(n) twiddles; a worker sees a handful of lengths, a hostile series of jobs many).
+const PLANNED_LENGTHS: usize = 16;
+
+thread_local! {
+    static PLANNER: RefCell<(FftPlanner<f64>, Vec<usize>)> =
+        RefCell::new((FftPlanner::new(), Vec::new()));
+}
+
+/// A forward FFT of length `n` from this thread's planner: planning costs more than a
+/// short transform, and a job (or a worker's next job) asks for the same lengths again.
+/// The plan for a length is the same whichever planner makes it, so results do not change.
+pub fn forward_fft(n: usize) -> Arc<dyn Fft<f64>> {
+    PLANNER.with(|cell| {
+        let (planner, lengths) = &mut *cell.borrow_mut();
+        if !lengths.contains(&n) {
+            if lengths.len() == PLANNED_LENGTHS {
+                *planner = FftPlanner::new();
+                lengths.clear();
+            }
+            lengths.push(n);
+        }
+        planner.plan_fft_forward(n)
+    })
+}
 
 /// RMS = sqrt(mean of squares over all samples) and peak = max |value|.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,7 +99,7 @@ pub fn amplitude_spectrum(signal: &[f64], dt: f64, options: &SpectrumOptions) ->
         .map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / n as f64).cos())
         .collect();
     let gain: f64 = hann.iter().sum();
-    let fft = FftPlanner::new().plan_fft_forward(n);
+    let fft = forward_fft(n);
     let mut buf: Vec<Complex<f64>> = tail
         .iter()
         .zip(&hann)

@@ -6,11 +6,11 @@
 //! Parseval RMS(v_j)² = Σ_{h≠0} |iω_h (H(ω_h) c_h)_j|².
 
 use nalgebra::{Complex, Vector6};
-use rustfft::FftPlanner;
 use std::f64::consts::PI;
 
 use super::frf::dynamic_stiffness;
 use super::response::State;
+use super::signal::forward_fft;
 use super::{Discretised, Modal, System, VibrationError};
 use crate::domain::VerificationStart;
 
@@ -176,7 +176,7 @@ fn harmonic_rms(
     t_period: f64,
 ) -> Result<[f64; 3], VibrationError> {
     let np = period.len();
-    let fft = FftPlanner::new().plan_fft_forward(np);
+    let fft = forward_fft(np);
     let spectra: Vec<Vec<Complex<f64>>> = (0..6)
         .map(|j| {
             let mut buf: Vec<Complex<f64>> =
