@@ -1,6 +1,17 @@
-//! The embedded SQLite job store: WAL, `synchronous=FULL` (an acknowledged job survives a
-//! power loss), a busy timeout, and single-statement state changes so each is atomic
-//! under SQLite's one-writer lock.
+//! The embedded SQLite job store: WAL, a busy timeout, and single-statement state changes
+//! so each is atomic under SQLite's one-writer lock.
+//!
+//! Two pools on one database, differing in when a commit waits for the disk:
+//! - what a client is told has happened (a submission's 202, a cancel's reply) commits with
+//!   `synchronous=FULL`: the WAL is fsynced before the answer, so it survives a power loss;
+//! - what a worker records on its own (claim, heartbeat, progress, result, failure,
+//!   release, rescue, prune) commits with `synchronous=NORMAL`: written to the WAL (it
+//!   survives the process being killed) but not fsynced. A power loss can undo the last of
+//!   these; the job is then `queued` or `running` on an expired lease again and runs again.
+//!   Every FULL commit fsyncs the WAL up to itself, the NORMAL frames before it included.
+//!
+//! An fsync costs about 0.3 ms of this machine's disk and a job made three of them; it
+//! now makes one.
 
 use super::model::*;
 use super::row::{
@@ -47,7 +58,10 @@ fn unpack_result(bytes: Vec<u8>) -> StoreResult<String> {
 }
 
 pub struct SqliteStore {
+    /// `synchronous=FULL`: submissions, cancels, and every read.
     pool: SqlitePool,
+    /// `synchronous=NORMAL`: the workers' own state changes (see the module's notes).
+    worker: SqlitePool,
 }
 
 impl SqliteStore {
@@ -64,16 +78,26 @@ impl SqliteStore {
             .journal_mode(SqliteJournalMode::Wal)
             .synchronous(SqliteSynchronous::Full)
             .busy_timeout(Duration::from_secs(10));
-        // An in-memory database exists per connection: keep one.
-        let max = if url.contains(":memory:") { 1 } else { 8 };
-        let pool = SqlitePoolOptions::new()
-            .max_connections(max)
-            .test_before_acquire(false)
-            .acquire_timeout(acquire_timeout)
-            .connect_with(options)
-            .await?;
+        let pool_of = |max: u32, options: SqliteConnectOptions| {
+            SqlitePoolOptions::new()
+                .max_connections(max)
+                .test_before_acquire(false)
+                .acquire_timeout(acquire_timeout)
+                .connect_with(options)
+        };
+        // An in-memory database exists per connection: keep one, for both roles.
+        if url.contains(":memory:") {
+            let pool = pool_of(1, options).await?;
+            sqlx::migrate!("migrations/sqlite").run(&pool).await?;
+            return Ok(SqliteStore {
+                worker: pool.clone(),
+                pool,
+            });
+        }
+        let pool = pool_of(8, options.clone()).await?;
         sqlx::migrate!("migrations/sqlite").run(&pool).await?;
-        Ok(SqliteStore { pool })
+        let worker = pool_of(4, options.synchronous(SqliteSynchronous::Normal)).await?;
+        Ok(SqliteStore { pool, worker })
     }
 
     /// running → `status` (failed or cancelled), fenced on the attempt.
@@ -95,7 +119,7 @@ impl SqliteStore {
         .bind(now)
         .bind(id)
         .bind(attempt)
-        .execute(&self.pool)
+        .execute(&self.worker)
         .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -254,7 +278,7 @@ impl JobStore for SqliteStore {
         .bind(now + lease_ms)
         .bind(now)
         .bind(max_running_per_tenant)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.worker)
         .await?;
         Ok(row.map(Claim::from))
     }
@@ -268,7 +292,7 @@ impl JobStore for SqliteStore {
         .bind(now + lease_ms)
         .bind(id)
         .bind(attempt)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.worker)
         .await?;
         Ok(match row {
             None => Heartbeat::Lost,
@@ -285,7 +309,7 @@ impl JobStore for SqliteStore {
         .bind(now_ms())
         .bind(id)
         .bind(attempt)
-        .execute(&self.pool)
+        .execute(&self.worker)
         .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -312,7 +336,7 @@ impl JobStore for SqliteStore {
         .bind(now_ms())
         .bind(id)
         .bind(attempt)
-        .execute(&self.pool)
+        .execute(&self.worker)
         .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -335,7 +359,7 @@ impl JobStore for SqliteStore {
         .bind(id)
         .bind(attempt)
         .bind(how.attempt_change())
-        .execute(&self.pool)
+        .execute(&self.worker)
         .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -368,7 +392,7 @@ impl JobStore for SqliteStore {
         .bind(lease_expired_error(max_attempts))
         .bind(now)
         .bind(max_attempts)
-        .execute(&self.pool)
+        .execute(&self.worker)
         .await?;
         let requeued = sqlx::query(
             "UPDATE jobs SET status = CASE WHEN cancel_requested = 1 THEN 'cancelled' ELSE 'queued' END,
@@ -377,7 +401,7 @@ impl JobStore for SqliteStore {
              WHERE status = 'running' AND lease_expires_at < ?1",
         )
         .bind(now)
-        .execute(&self.pool)
+        .execute(&self.worker)
         .await?;
         Ok(failed.rows_affected() + requeued.rows_affected())
     }
@@ -404,7 +428,7 @@ impl JobStore for SqliteStore {
         )
         .bind(finished_before_ms)
         .bind(batch)
-        .execute(&self.pool)
+        .execute(&self.worker)
         .await?;
         Ok(done.rows_affected())
     }
