@@ -46,6 +46,12 @@ pub struct JobDocument {
     #[serde(default = "default_max_points")]
     #[schema(schema_with = crate::input::ranges::integers::max_points)]
     pub max_points: usize,
+    /// `true` adds to every trace its series decimated by their extremes (`extrema`: per
+    /// series the least and greatest sample of each of max_points/2 buckets, at their own
+    /// times), so a plot keeps every peak the stride of `time_s` steps over. About three
+    /// times the traces' size; off by default.
+    #[serde(default)]
+    pub trace_extrema: bool,
     /// `kind: "tradeoff"`: the force–moment front (ignored by the other kinds).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(nullable = false)]

@@ -16,6 +16,8 @@ const BYTES_PER_NUMBER: u64 = 22;
 const RESULT_BASE_BYTES: u64 = 256 * 1024;
 /// Series of a trace profile: time and 8 components, unbalanced and balanced.
 const TRACE_SERIES: u64 = 17;
+/// With `trace_extrema`: each of the 16 component series again, with its own times.
+const TRACE_EXTREMA_SERIES: u64 = 32;
 /// Per FRF point: the frequency, magnitude and phase of 3 outputs, and one participation
 /// curve per mode (6).
 const FRF_NUMBERS_PER_POINT: u64 = 13;
@@ -40,9 +42,15 @@ pub fn result_bytes(job: &AcceptedJob) -> u64 {
     let j = &job.validated.job;
     let rate = j.sample_rate;
     let points = j.max_points;
+    let series = TRACE_SERIES
+        + if j.trace_extrema {
+            TRACE_EXTREMA_SERIES
+        } else {
+            0
+        };
     let mut numbers: u64 = [Profile::Vs, Profile::Cs]
         .iter()
-        .map(|&p| TRACE_SERIES * decimated(j.profile(p).sample_count(rate), points))
+        .map(|&p| series * decimated(j.profile(p).sample_count(rate), points))
         .sum();
     if let Some(frf) = &j.analysis.frf {
         let per_point = FRF_NUMBERS_PER_POINT
@@ -58,7 +66,9 @@ pub fn result_bytes(job: &AcceptedJob) -> u64 {
         let steps = decimated(response.profile.sample_count(rate), points);
         // Time, 3 velocities, 3 angular velocities, a force per mount; then a spectrum of
         // frequency and 3 amplitudes.
-        let per_step = 7 + j.block.mounts.len() as u64;
+        // With `trace_extrema`, each of those series but time again, with its own times.
+        let series = 6 + j.block.mounts.len() as u64;
+        let per_step = 1 + series + if j.trace_extrema { 2 * series } else { 0 };
         numbers += cases * (per_step * steps + 4 * steps);
     }
     RESULT_BASE_BYTES.saturating_add(numbers.saturating_mul(BYTES_PER_NUMBER))

@@ -5,7 +5,7 @@
 use super::chart::{self, Panel, Series};
 use super::{PlotError, Profile, natural_frequencies_hz, response_cases};
 use crate::domain::{Axis, Case, Component};
-use crate::report::{ResponseCase, ResultDocument, Traces, Xyz};
+use crate::report::{Extrema, ResponseCase, ResultDocument, Traces, Xyz};
 
 /// Which wrench part: forces `Fx Fy Fz` in N or moments `Tx Ty Tz` in N·mm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -63,16 +63,23 @@ pub fn wrench(
         .iter()
         .map(|&(c, name)| {
             let mut panel = Panel::new(name, "Time (s)", format!("{name} ({unit})"));
-            for (case, values) in [
-                (Case::Unbalanced, &traces.unbalanced),
-                (Case::Balanced, &traces.balanced),
-            ] {
+            for case in [Case::Unbalanced, Case::Balanced] {
                 let (color, label) = chart::case_style(case);
+                // The series decimated by their extremes when the result has them: every
+                // peak the stride of `time_s` steps over is drawn.
+                let (x, y) = match (&traces.extrema, case) {
+                    (Some(e), Case::Unbalanced) => {
+                        (&e.unbalanced.get(c).time_s, &e.unbalanced.get(c).values)
+                    }
+                    (Some(e), _) => (&e.balanced.get(c).time_s, &e.balanced.get(c).values),
+                    (None, Case::Unbalanced) => (&traces.time_s, traces.unbalanced.get(c)),
+                    (None, _) => (&traces.time_s, traces.balanced.get(c)),
+                };
                 panel.series.push(Series {
                     label: label.into(),
                     color,
-                    x: &traces.time_s,
-                    y: values.get(c),
+                    x,
+                    y,
                 });
             }
             panel
@@ -120,8 +127,21 @@ fn by_axis<T>(v: &Xyz<T>, axis: Axis) -> &T {
     }
 }
 
-/// A case's series to draw: its x values and its value per axis.
-type AxisSeries<'a> = (Case, &'a [f64], &'a Xyz<Vec<f64>>);
+/// A case's series to draw: per axis its x and y values.
+type AxisSeries<'a> = (Case, Xyz<(&'a [f64], &'a [f64])>);
+
+/// Series on one shared x axis.
+fn shared<'a>(x: &'a [f64], values: &'a Xyz<Vec<f64>>) -> Xyz<(&'a [f64], &'a [f64])> {
+    Xyz::from_array([Axis::X, Axis::Y, Axis::Z].map(|a| (x, by_axis(values, a).as_slice())))
+}
+
+/// Series decimated by their extremes, each at its own times.
+fn own(e: &Xyz<Extrema>) -> Xyz<(&[f64], &[f64])> {
+    Xyz::from_array([Axis::X, Axis::Y, Axis::Z].map(|a| {
+        let s = by_axis(e, a);
+        (s.time_s.as_slice(), s.values.as_slice())
+    }))
+}
 
 /// One panel per engine axis, one series per response case.
 fn axis_panels<'a>(
@@ -135,13 +155,14 @@ fn axis_panels<'a>(
         .map(|(axis, name)| {
             let mut panel = Panel::new(format!("Y{name}"), x_label, y_label(name));
             panel.markers = chart::frequency_markers(natural_hz);
-            for &(case, x, values) in cases {
-                let (color, label) = chart::case_style(case);
+            for (case, series) in cases {
+                let (color, label) = chart::case_style(*case);
+                let &(x, y) = by_axis(series, axis);
                 panel.series.push(Series {
                     label: label.into(),
                     color,
                     x,
-                    y: by_axis::<Vec<f64>>(values, axis),
+                    y,
                 });
             }
             panel
@@ -153,7 +174,13 @@ fn axis_panels<'a>(
 pub fn velocity(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
     let cases: Vec<_> = cases(data, "velocity traces")?
         .into_iter()
-        .map(|(case, c)| (case, c.traces.time_s.as_slice(), &c.traces.velocity_mm_s))
+        .map(|(case, c)| {
+            let series = match &c.traces.extrema {
+                Some(e) => own(&e.velocity_mm_s),
+                None => shared(&c.traces.time_s, &c.traces.velocity_mm_s),
+            };
+            (case, series)
+        })
         .collect();
     let panels = axis_panels(&cases, "Time (s)", |a| format!("Velocity Y{a} (mm/s)"), &[]);
     let (panels, omitted) = chart::without_flat(panels);
@@ -168,8 +195,7 @@ pub fn spectrum(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotE
         .map(|(case, c)| {
             (
                 case,
-                c.spectrum.frequencies_hz.as_slice(),
-                &c.spectrum.amplitude_mm_s,
+                shared(&c.spectrum.frequencies_hz, &c.spectrum.amplitude_mm_s),
             )
         })
         .collect();
@@ -190,11 +216,11 @@ pub fn angular_velocity(data: &ResultDocument, size: (u32, u32)) -> Result<Strin
     let cases: Vec<_> = cases(data, "angular velocity traces")?
         .into_iter()
         .map(|(case, c)| {
-            (
-                case,
-                c.traces.time_s.as_slice(),
-                &c.traces.angular_velocity_rad_s,
-            )
+            let series = match &c.traces.extrema {
+                Some(e) => own(&e.angular_velocity_rad_s),
+                None => shared(&c.traces.time_s, &c.traces.angular_velocity_rad_s),
+            };
+            (case, series)
         })
         .collect();
     let panels: Vec<Panel> = axis_panels(&cases, "Time (s)", |a| format!("θ{a} (rad/s)"), &[])
@@ -224,11 +250,15 @@ pub fn mount_forces(data: &ResultDocument, size: (u32, u32)) -> Result<String, P
             let mut panel = Panel::new(format!("Mount {}", m + 1), "Time (s)", "|f| (N)");
             for &(case, c) in &cases {
                 let (color, label) = chart::case_style(case);
+                let (x, y) = match &c.traces.extrema {
+                    Some(e) => (&e.mount_force_n[m].time_s, &e.mount_force_n[m].values),
+                    None => (&c.traces.time_s, &c.traces.mount_force_n[m]),
+                };
                 panel.series.push(Series {
                     label: label.into(),
                     color,
-                    x: &c.traces.time_s,
-                    y: &c.traces.mount_force_n[m],
+                    x,
+                    y,
                 });
             }
             panel

@@ -18,9 +18,10 @@ pub mod wrench;
 pub use balance::{
     BalanceSection, Comparison, CounterweightBounds, ObjectiveReport, SolverSection,
 };
+pub use decimate::Extrema;
 pub use mounts::MountsSection;
 pub use vibration::*;
-pub use wrench::{Components, RmsRow, Traces, rms_table};
+pub use wrench::{Components, RmsRow, Traces, WrenchExtrema, rms_table};
 
 use crate::domain::{JobKind, PerProfile};
 use crate::mechanism::Evaluations;
@@ -180,7 +181,9 @@ impl ResultDocument {
             ),
             profiles: Some(evals.map(ProfileInfo::of)),
             rms: Some(evals.map(|e| rms_table(&e.unbalanced(), &e.rms(coefficients)))),
-            traces: Some(evals.map(|e| wrench::traces(e, coefficients, job.max_points))),
+            traces: Some(
+                evals.map(|e| wrench::traces(e, coefficients, job.max_points, job.trace_extrema)),
+            ),
             ..ResultDocument::empty(kind)
         }
     }

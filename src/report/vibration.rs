@@ -3,7 +3,7 @@
 //! Velocities in mm/s, frequencies in Hz, crank speeds in rpm, mobility in dB re
 //! 1 (m/s)/N, points in mm.
 
-use super::decimate::stride;
+use super::decimate::{Extrema, extrema, stride};
 use super::{Xyz, reduction_pct};
 use crate::domain::{Case, Dof, Output};
 use crate::input::wire::{CriticalSpeedsDto, VsDto};
@@ -291,6 +291,18 @@ pub struct ResponseTraces {
     pub angular_velocity_rad_s: Xyz<Vec<f64>>,
     /// |f_i| per mount (N).
     pub mount_force_n: Vec<Vec<f64>>,
+    /// With `trace_extrema`: every series decimated by its extremes, at its own times.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub extrema: Option<ResponseExtrema>,
+}
+
+/// The series of [`ResponseTraces`], each decimated by its extremes (see `extrema`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ResponseExtrema {
+    pub velocity_mm_s: Xyz<Extrema>,
+    pub angular_velocity_rad_s: Xyz<Extrema>,
+    pub mount_force_n: Vec<Extrema>,
 }
 
 /// One excitation case of the time response.
@@ -377,6 +389,8 @@ pub struct ResponseOptions {
     pub steady_window_s: f64,
     pub peaks: usize,
     pub max_points: usize,
+    /// Add each series decimated by its extremes.
+    pub extrema: bool,
     /// Spectra up to min(200 Hz, Nyquist).
     pub spectrum_max_hz: f64,
 }
@@ -465,6 +479,16 @@ impl ResponseCase {
                     r.angular_velocity.each_ref().map(|s| pick(s)),
                 ),
                 mount_force_n: magnitudes.iter().map(|m| pick(m)).collect(),
+                extrema: options.extrema.then(|| {
+                    let keep = |s: &[f64]| extrema(s, options.max_points, |k| k as f64 * dt);
+                    ResponseExtrema {
+                        velocity_mm_s: Xyz::from_array(velocity.each_ref().map(|s| keep(s))),
+                        angular_velocity_rad_s: Xyz::from_array(
+                            r.angular_velocity.each_ref().map(|s| keep(s)),
+                        ),
+                        mount_force_n: magnitudes.iter().map(|m| keep(m)).collect(),
+                    }
+                }),
             },
         }
     }
@@ -595,6 +619,7 @@ impl VibrationSections {
                         steady_window_s: s.steady_window_s,
                         peaks: s.peaks,
                         max_points: job.max_points,
+                        extrema: job.trace_extrema,
                         spectrum_max_hz: 200f64.min(0.5 * job.sample_rate),
                     };
                     ResponseSection::new(r, &profile, &options)
@@ -643,6 +668,7 @@ mod tests {
             steady_window_s: 0.5,
             peaks: 3,
             max_points,
+            extrema: false,
             spectrum_max_hz: 200.0,
         }
     }

@@ -1,7 +1,7 @@
 //! The shaking wrench in the paper's units: Table 4 (RMS per component, unbalanced and
 //! balanced) and the decimated traces of Figs. 3–4. Forces in N, moments in N·mm.
 
-use super::decimate::decimation;
+use super::decimate::{Extrema, decimation, extrema};
 use super::reduction_pct;
 use crate::domain::Component;
 use crate::mechanism::{ProfileEvaluation, RmsValues};
@@ -107,6 +107,17 @@ pub struct Traces {
     pub time_s: Vec<f64>,
     pub unbalanced: Components<Vec<f64>>,
     pub balanced: Components<Vec<f64>>,
+    /// With `trace_extrema`: every series decimated by its extremes, at its own times.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(nullable = false)]
+    pub extrema: Option<WrenchExtrema>,
+}
+
+/// Per case and row, the series' least and greatest samples per bucket (see `extrema`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct WrenchExtrema {
+    pub unbalanced: Components<Extrema>,
+    pub balanced: Components<Extrema>,
 }
 
 /// The eight rows at the picked samples for masses μ, in report units.
@@ -126,13 +137,31 @@ fn series(eval: &ProfileEvaluation, masses: &[f64], picks: &[usize]) -> Componen
     Components::from_fn(|c| rows[c.index()].take().expect("each row once"))
 }
 
-pub fn traces(eval: &ProfileEvaluation, masses: &[f64], max_points: usize) -> Traces {
+pub fn traces(
+    eval: &ProfileEvaluation,
+    masses: &[f64],
+    max_points: usize,
+    with_extrema: bool,
+) -> Traces {
     let d = &eval.decomposition;
     let picks: Vec<usize> = decimation(d.samples(), max_points).collect();
     let zero = vec![0.0; masses.len()];
+    let time = |k: usize| k as f64 / d.sample_rate();
+    let extrema = with_extrema.then(|| {
+        let every: Vec<usize> = (0..d.samples()).collect();
+        let of = |masses: &[f64]| {
+            let full = series(eval, masses, &every);
+            Components::from_fn(|c| extrema(full.get(c), max_points, time))
+        };
+        WrenchExtrema {
+            unbalanced: of(&zero),
+            balanced: of(masses),
+        }
+    });
     Traces {
-        time_s: picks.iter().map(|&k| k as f64 / d.sample_rate()).collect(),
+        time_s: picks.iter().map(|&k| time(k)).collect(),
         unbalanced: series(eval, &zero, &picks),
         balanced: series(eval, masses, &picks),
+        extrema,
     }
 }
