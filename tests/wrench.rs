@@ -169,3 +169,36 @@ proptest! {
         }
     }
 }
+
+/// The bulk readers of the decomposition give exactly (bit for bit) the per-sample sums
+/// of `wrench`: every sample at once, and a set of picks.
+#[test]
+fn bulk_wrench_readers_equal_the_per_sample_sum() {
+    let job = support::preset_job(json!({"kind": "analyze"}));
+    let d = Decomposition::compute(
+        &job.mechanism,
+        &job.counterweights,
+        &job.block.cog,
+        &job.vs,
+        job.sample_rate,
+    );
+    let masses = [0.3, -1.25, 2.5, 0.0][..d.counterweights()].to_vec();
+    let all = d.wrench_samples(&masses);
+    assert_eq!(all.len(), d.samples());
+    let picks: Vec<usize> = (0..d.samples()).step_by(7).collect();
+    let at = d.wrench_at(&masses, &picks);
+    for k in 0..d.samples() {
+        let w = d.wrench(&masses, k);
+        assert_eq!(all[k].map(f64::to_bits), w.map(f64::to_bits), "sample {k}");
+    }
+    for (i, &k) in picks.iter().enumerate() {
+        let w = d.wrench(&masses, k);
+        for c in 0..6 {
+            assert_eq!(
+                at[c][i].to_bits(),
+                w[c].to_bits(),
+                "pick {k}, component {c}"
+            );
+        }
+    }
+}

@@ -479,6 +479,25 @@ impl Decomposition {
         })
     }
 
+    /// [`Decomposition::wrench`] at every sample, summed in the same order (so the same
+    /// numbers), one series at a time: each series is read once, front to back, instead of
+    /// six times `bases` series per sample.
+    pub fn wrench_samples(&self, masses: &[f64]) -> Vec<[f64; 6]> {
+        debug_assert_eq!(masses.len(), self.counterweights());
+        let mut out = vec![[0.0; 6]; self.samples()];
+        for c in 0..6 {
+            for (w, &f) in out.iter_mut().zip(self.series(0, c)) {
+                w[c] = f;
+            }
+            for (j, mu) in masses.iter().enumerate() {
+                for (w, &g) in out.iter_mut().zip(self.series(j + 1, c)) {
+                    w[c] += mu * g;
+                }
+            }
+        }
+        out
+    }
+
     /// Σ_k F_c(t_k; μ)² by direct summation over the samples, eight partial sums wide.
     pub fn sum_of_squares(&self, masses: &[f64], component: usize) -> f64 {
         debug_assert_eq!(masses.len(), self.counterweights());

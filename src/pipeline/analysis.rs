@@ -46,7 +46,7 @@ pub struct CaseResponse {
 
 /// The wrench samples F0 + Σ μ_j G_j of a decomposition.
 fn excitation(d: &Decomposition, masses: &[f64]) -> Vec<[f64; 6]> {
-    (0..d.samples()).map(|k| d.wrench(masses, k)).collect()
+    d.wrench_samples(masses)
 }
 
 /// Engine-frame position of mechanism 1's crank bearing O2 (m), the default FRF point.

@@ -41,7 +41,7 @@ pub fn revolution_wrench(job: &Job, omega: f64, masses: &[f64]) -> (Vec<[f64; 6]
         &profile,
         rate,
     );
-    let period: Vec<[f64; 6]> = (0..d.samples()).map(|k| d.wrench(masses, k)).collect();
+    let period: Vec<[f64; 6]> = d.wrench_samples(masses);
     let duration = period.len() as f64 / rate;
     (period, duration)
 }
