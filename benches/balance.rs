@@ -19,6 +19,7 @@ fn job_text(solver: &str) -> String {
 }
 
 fn end_to_end(c: &mut Criterion) {
+    dcr::tune_allocator();
     for (name, text) in [
         (
             "balance_job_vs_nelder_mead_end_to_end",
@@ -40,6 +41,7 @@ fn end_to_end(c: &mut Criterion) {
 }
 
 fn ablation(c: &mut Criterion) {
+    dcr::tune_allocator();
     let accepted = accept_text(r#"{"preset": "paper"}"#, &Limits::default()).unwrap();
     let (job, settings) = (&accepted.validated.job, &accepted.validated.balance);
     let bounds = Bounds {

@@ -36,6 +36,7 @@ fn job(objective: &str) -> String {
 }
 
 fn optimisation(c: &mut Criterion) {
+    dcr::tune_allocator();
     let modal = r#"{"order_margin": {"orders": [1, 2], "rpm_range": [800, 5000], "margin_pct": 10},
         "decoupling": {"targets": [{"dof": "rz", "min_energy_pct": 90}]},
         "static_deflection": {"max_mm": 3}}"#;

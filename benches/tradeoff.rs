@@ -13,6 +13,7 @@ use dcr::mechanism::ProfileEvaluation;
 use std::hint::black_box;
 
 fn front(c: &mut Criterion) {
+    dcr::tune_allocator();
     let accepted = accept_text(
         r#"{"preset": "paper", "kind": "tradeoff"}"#,
         &Limits::default(),
@@ -61,6 +62,7 @@ fn front(c: &mut Criterion) {
 }
 
 fn free_angles(c: &mut Criterion) {
+    dcr::tune_allocator();
     let cw = |name: &str, m: u8, link: &str, r: f64| {
         format!(
             r#"{{"name": "{name}", "mechanism": {m}, "link": "{link}", "radius_mm": {r}, "angle_deg": 180, "angle_min_deg": 0, "angle_max_deg": 360}}"#

@@ -9,6 +9,7 @@ use dcr::vibration::{Discretised, FrequencyGrid, System, frf, modal, simulate};
 use std::hint::black_box;
 
 fn vibration(c: &mut Criterion) {
+    dcr::tune_allocator();
     let accepted = accept_text(
         r#"{"preset": "paper", "kind": "analyze"}"#,
         &Limits::default(),

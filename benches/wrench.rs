@@ -16,6 +16,7 @@ fn preset() -> dcr::domain::Job {
 }
 
 fn wrench(c: &mut Criterion) {
+    dcr::tune_allocator();
     let job = preset();
     // The whole precompute of a profile that is optimised over: decomposition and QR forms.
     c.bench_function("wrench_precompute_vs_10k_samples_4_cw", |b| {

@@ -3,6 +3,7 @@ use dcr::cli::{Cli, Command, execute};
 use std::io::Write;
 
 fn main() {
+    dcr::tune_allocator();
     let cli = Cli::parse();
     if let Command::Serve(config) = cli.command {
         // A setting the service cannot run with is a usage error, as clap's own are.
