@@ -86,6 +86,8 @@ const state = {
   shownRecord: null,
   /** The pointer of the field last edited: a rule between fields is marked there. */
   edited: null,
+  /** The element last edited: of a field shown twice, the one marked. */
+  editedEl: null,
   /** The cursor of the next page of the job list, and the search it belongs to. */
   nextCursor: null,
   query: '',
@@ -344,18 +346,229 @@ function renderMounts() {
   }));
 }
 
+/** The mount fields a design variable may vary (the server's pointer pattern:
+ *  `/engine/mounts/{i}/{field}/{0..2}`), named as the mount table names them, with their
+ *  unit and the range the server admits. */
+const VARIABLE_FIELDS = [
+  { field: 'stiffness_n_per_mm', name: 'stiffness', axes: ['kx', 'ky', 'kz'], unit: 'N/mm', min: 0, max: 1e12 },
+  { field: 'position_mm', name: 'position', axes: ['x', 'y', 'z'], unit: 'mm', min: -1e6, max: 1e6 },
+  { field: 'damping_n_s_per_mm', name: 'damping', axes: ['cx', 'cy', 'cz'], unit: 'N·s/mm', min: 0, max: 1e12 },
+  { field: 'orientation_deg', name: 'orientation', axes: ['rx', 'ry', 'rz'], unit: '°' },
+];
+const VARIABLES = '/mounts_design/variables';
+/** Design variables of a job, and ties of one variable, at most; a tie's scale, at most
+ *  this far from zero. */
+const MAX_VARIABLES = 64;
+const MAX_TIES = 64;
+const TIE_SCALE = 1e6;
+const FIELD_POINTER = /^\/engine\/mounts\/(0|[1-9][0-9]{0,5})\/(position_mm|stiffness_n_per_mm|damping_n_s_per_mm|orientation_deg)\/([012])$/;
+
+function mountCount() {
+  const engine = state.doc.engine;
+  return engine && Array.isArray(engine.mounts) ? engine.mounts.length : 0;
+}
+
+/** The mount field a pointer addresses ({mount, kind, axis}), or null when the server
+ *  would refuse it (not of the pattern, or a mount this engine does not have). */
+function mountField(pointer) {
+  const m = typeof pointer === 'string' ? FIELD_POINTER.exec(pointer) : null;
+  if (!m || Number(m[1]) >= mountCount()) return null;
+  return { mount: Number(m[1]), kind: VARIABLE_FIELDS.find((k) => k.field === m[2]), axis: Number(m[3]) };
+}
+
+function fieldPointer(f) {
+  return `/engine/mounts/${f.mount}/${f.kind.field}/${f.axis}`;
+}
+
+/** A field as the page names it: “mount 1 ky (N/mm)”. */
+function fieldText(f) {
+  return `mount ${f.mount + 1} ${f.kind.axes[f.axis]} (${f.kind.unit})`;
+}
+
+/** A value with its unit: “1900 N/mm”, “15°”. */
+function withUnit(value, kind) {
+  return kind.unit === '°' ? `${fmt(value)}°` : `${fmt(value)} ${kind.unit}`;
+}
+
+/** The document's value of a field, the initial value of a variable on it (an absent
+ *  orientation is 0, as the server reads it). */
+function documentValue(f) {
+  const value = getAt(state.doc, fieldPointer(f));
+  return value === undefined && f.kind.field === 'orientation_deg' ? 0 : value;
+}
+
+/** Every field the variables and their ties set. */
+function usedPointers(vars) {
+  const used = new Set();
+  for (const v of vars) {
+    if (typeof pick(v, 'pointer') === 'string') used.add(v.pointer);
+    for (const tie of Array.isArray(pick(v, 'tied')) ? v.tied : []) if (typeof pick(tie, 'pointer') === 'string') used.add(tie.pointer);
+  }
+  return used;
+}
+
+/** Every field of this engine's mounts of the given kinds, mount by mount. */
+function allFields(kinds = VARIABLE_FIELDS) {
+  const out = [];
+  for (let mount = 0; mount < mountCount(); mount++) {
+    for (const kind of kinds) kind.axes.forEach((_, axis) => out.push({ mount, kind, axis }));
+  }
+  return out;
+}
+
+/** Round to three significant digits. */
+function round3(x) {
+  return x === 0 ? 0 : Number(x.toPrecision(3));
+}
+
+/** A new variable: the first field nothing sets yet (stiffnesses first), its bounds
+ *  around the document's value (half to twice a stiffness or damping, ±100 mm, ±15°). */
+function freshVariable(vars) {
+  const used = usedPointers(vars);
+  const kinds = VARIABLE_FIELDS;
+  const f = kinds.map((k) => allFields([k])).flat().find((g) => !used.has(fieldPointer(g)));
+  if (!f) return null;
+  const value = documentValue(f);
+  const v = typeof value === 'number' && Number.isFinite(value) ? value : 0;
+  let min;
+  let max;
+  if (f.kind.field === 'position_mm') [min, max] = [v - 100, v + 100];
+  else if (f.kind.field === 'orientation_deg') [min, max] = [v - 15, v + 15];
+  else [min, max] = v > 0 ? [Math.min(v, round3(v / 2)), Math.max(v, round3(v * 2))] : [0, 1000];
+  if (f.kind.min !== undefined) [min, max] = [Math.max(min, f.kind.min), Math.min(max, f.kind.max)];
+  return { pointer: fieldPointer(f), min, max };
+}
+
+/** A new tie of variable `i`: the same component of the next mount nothing sets yet (then
+ *  any free field of the same kind), at scale 1, or −1 for a position of the opposite
+ *  sign (a mirrored mount). */
+function freshTie(vars, i) {
+  const own = mountField(pick(vars[i], 'pointer'));
+  if (!own) return null;
+  const used = usedPointers(vars);
+  const n = mountCount();
+  const same = [];
+  for (let k = 1; k < n; k++) same.push({ ...own, mount: (own.mount + k) % n });
+  const f = [...same, ...allFields([own.kind])].find((g) => !used.has(fieldPointer(g)));
+  if (!f) return null;
+  let scale = 1;
+  if (own.kind.field === 'position_mm') {
+    const a = documentValue(own);
+    const b = documentValue(f);
+    if (typeof a === 'number' && typeof b === 'number' && a * b < 0) scale = -1;
+  }
+  return { pointer: fieldPointer(f), scale };
+}
+
+/** A select of the fields a pointer may name (of the given kinds), the current value kept
+ *  as an option when it is none of them, so the form shows what the document says. */
+function pointerSelect(pointer, label, current, kinds) {
+  const el = document.createElement('select');
+  el.dataset.pointer = pointer;
+  el.dataset.kind = 'enum';
+  el.setAttribute('aria-label', label);
+  const listed = allFields(kinds);
+  if (!listed.some((f) => fieldPointer(f) === current)) {
+    const f = mountField(current);
+    let text = '— choose a field —';
+    if (f) text = `${fieldText(f)}: another kind of field`;
+    else if (typeof current === 'string' && current !== '') text = `${current} (not a field of these mounts)`;
+    el.add(new Option(text, typeof current === 'string' ? current : ''));
+  }
+  for (let mount = 0; mount < mountCount(); mount++) {
+    const group = document.createElement('optgroup');
+    group.label = `Mount ${mount + 1}`;
+    for (const f of listed.filter((g) => g.mount === mount)) group.append(new Option(fieldText(f), fieldPointer(f)));
+    el.append(group);
+  }
+  showField(el, current);
+  return el;
+}
+
+/** A row per design variable: its field, min, initial value (the mount's own, edited here
+ *  or in the mount table), max and the fields tied to it. */
 function renderVariables() {
   const design = state.doc.mounts_design;
   const vars = design && Array.isArray(design.variables) ? design.variables : [];
   $('var-rows').replaceChildren(...vars.map((v, i) => {
+    const at = `${VARIABLES}/${i}`;
+    const own = mountField(pick(v, 'pointer'));
+    const unit = own ? ` (${own.kind.unit})` : '';
+    const range = own && own.kind.min !== undefined ? { min: own.kind.min, max: own.kind.max } : {};
     const tr = document.createElement('tr');
-    for (const [key, kind] of [['pointer', 'text'], ['min', 'number'], ['max', 'number']]) {
+    tr.dataset.variable = String(i);
+    const cell = (...children) => {
       const td = document.createElement('td');
-      td.append(input(`/mounts_design/variables/${i}/${key}`, kind, `design variable ${i + 1} ${key}`, v ? v[key] : undefined));
+      td.append(...children);
       tr.append(td);
+      return td;
+    };
+    cell(pointerSelect(`${at}/pointer`, `design variable ${i + 1} field`, pick(v, 'pointer'), VARIABLE_FIELDS));
+    cell(input(`${at}/min`, 'number', `design variable ${i + 1} min${unit}`, pick(v, 'min'), range));
+    if (own) {
+      cell(input(fieldPointer(own), 'number', `design variable ${i + 1} initial${unit}, the value of ${fieldText(own)}`,
+        getAt(state.doc, fieldPointer(own)), { ...range, placeholder: own.kind.field === 'orientation_deg' ? '0' : undefined }));
+    } else {
+      const none = document.createElement('span');
+      none.className = 'hint';
+      none.textContent = '—';
+      cell(none);
+    }
+    cell(input(`${at}/max`, 'number', `design variable ${i + 1} max${unit}`, pick(v, 'max'), range));
+    cell(tiesEditor(vars, i, own));
+    const td = cell();
+    if (vars.length > 1) {
+      td.append(removeButton(`remove design variable ${i + 1}`, () => {
+        vars.splice(i, 1);
+        writeJson();
+        renderForm();
+      }));
     }
     return tr;
   }));
+  $('var-add').disabled = !design || vars.length >= MAX_VARIABLES || !freshVariable(vars);
+}
+
+/** The fields tied to variable `i`: each a field of the variable's kind and a scale (the
+ *  tied field is the variable's value times it), with Add and Remove. */
+function tiesEditor(vars, i, own) {
+  const v = vars[i];
+  const at = `${VARIABLES}/${i}/tied`;
+  const ties = Array.isArray(pick(v, 'tied')) ? v.tied : [];
+  const box = document.createElement('div');
+  box.className = 'ties';
+  ties.forEach((tie, t) => {
+    const row = document.createElement('div');
+    row.className = 'tie';
+    const name = `design variable ${i + 1} tie ${t + 1}`;
+    const field = document.createElement('label');
+    field.append(pointerSelect(`${at}/${t}/pointer`, `${name} field`, pick(tie, 'pointer'), own ? [own.kind] : VARIABLE_FIELDS));
+    const scale = labelled('×', input(`${at}/${t}/scale`, 'number', `${name} scale`, pick(tie, 'scale'),
+      { min: -TIE_SCALE, max: TIE_SCALE, optional: true, placeholder: '1' }));
+    row.append(field, scale, removeButton(`remove tie ${t + 1} of design variable ${i + 1}`, () => {
+      ties.splice(t, 1);
+      if (ties.length === 0) delete v.tied;
+      writeJson();
+      renderForm();
+    }));
+    box.append(row);
+  });
+  const add = document.createElement('button');
+  add.type = 'button';
+  add.className = 'secondary small';
+  add.textContent = 'Add tied field';
+  add.setAttribute('aria-label', `add a field tied to design variable ${i + 1}`);
+  add.disabled = ties.length >= MAX_TIES || !freshTie(vars, i);
+  add.addEventListener('click', () => {
+    const fresh = freshTie(vars, i);
+    if (!fresh) return;
+    if (Array.isArray(v.tied)) v.tied.push(fresh);
+    else v.tied = [fresh];
+    writeJson();
+    renderForm();
+  });
+  box.append(add);
+  return box;
 }
 
 /** The six degrees of freedom of the block, as the job document names them. */
@@ -585,6 +798,7 @@ function onFieldInput(event) {
   if (!el.dataset || !el.dataset.pointer) return;
   clearFieldError(el);
   state.edited = el.dataset.pointer;
+  state.editedEl = el;
   if (el.dataset.kind === 'toggle') {
     setAnalysis(pointerTokens(el.dataset.pointer)[1], el.checked);
   } else if (el.dataset.pointer === '/kind') {
@@ -595,8 +809,27 @@ function onFieldInput(event) {
   } else {
     const gravity = /^(.*\/static_deflection\/gravity_m_s2)\/\d$/.exec(el.dataset.pointer);
     if (gravity && !Array.isArray(getAt(state.doc, gravity[1]))) setAt(state.doc, gravity[1], [...DEFAULT_GRAVITY]);
+    const turn = /^(\/engine\/mounts\/\d+\/orientation_deg)\/\d$/.exec(el.dataset.pointer);
+    if (turn && !Array.isArray(getAt(state.doc, turn[1]))) setAt(state.doc, turn[1], [0, 0, 0]);
     setAt(state.doc, el.dataset.pointer, fieldValue(el));
     oneTarget(el);
+    // The same field elsewhere on the page (a mount's value is a variable's initial one).
+    for (const other of form.querySelectorAll(`[data-pointer="${CSS.escape(el.dataset.pointer)}"]`)) {
+      if (other === el) continue;
+      showField(other, getAt(state.doc, el.dataset.pointer));
+      clearFieldError(other);
+    }
+    // A variable's or tie's field sets its units, its initial value and the fields it may tie.
+    if (/^\/mounts_design\/variables\/\d+(\/tied\/\d+)?\/pointer$/.test(el.dataset.pointer)) {
+      writeJson();
+      renderForm();
+      const again = form.querySelector(`[data-pointer="${CSS.escape(el.dataset.pointer)}"]`);
+      if (again) {
+        state.editedEl = again;
+        again.focus();
+      }
+      return;
+    }
   }
   writeJson();
 }
@@ -763,6 +996,139 @@ function termError(e) {
   return termErrors().find((l) => l.server === at && (l.rule === undefined || l.rule === e.rule)) || null;
 }
 
+/** The rules of the design variables, as the server checks them, in words with this
+ *  document's values: a field of this engine's mounts, set by one variable or tie only,
+ *  min ≤ initial ≤ max within the field's range, a tie of the variable's kind whose scaled
+ *  range stays in that range, and the counts. Each names the field to mark (the one
+ *  edited, if it is one of them) and the pointer and rule the server reports it under. */
+function variableErrors() {
+  const design = state.doc.mounts_design;
+  if (!design || typeof design !== 'object') return [];
+  const vars = design.variables;
+  const errors = [];
+  const num = (x) => typeof x === 'number' && Number.isFinite(x);
+  const mark = (candidates, fallback) => (candidates.includes(state.edited) ? state.edited : fallback);
+  if (!Array.isArray(vars) || vars.length < 1 || vars.length > MAX_VARIABLES) {
+    errors.push({
+      server: VARIABLES, pointer: VARIABLES,
+      detail: `A mount design varies 1 to ${MAX_VARIABLES} design variables; here ${Array.isArray(vars) ? vars.length : 'none'}. Use Add variable.`,
+    });
+    if (!Array.isArray(vars)) return errors;
+  }
+  const n = mountCount();
+  const own = vars.map((v) => mountField(pick(v, 'pointer')));
+  const notAField = (at, what, p) => ({
+    server: at, rule: 'design_pointer', pointer: at,
+    detail: `${what}: ${typeof p === 'string' && p !== '' ? `“${p}”` : 'no field chosen'} is not a field of this engine's ${n} mounts; choose a mount's position, stiffness, damping or orientation.`,
+  });
+  /** Fields set so far, and by what, in the server's order. */
+  const seen = [];
+  const by = (s) => (s.t === undefined ? `design variable ${s.i + 1}` : `tie ${s.t + 1} of design variable ${s.i + 1}`);
+  vars.forEach((v, i) => {
+    const at = `${VARIABLES}/${i}`;
+    const name = `Design variable ${i + 1}`;
+    const f = own[i];
+    const p = pick(v, 'pointer');
+    if (!f) {
+      errors.push(notAField(`${at}/pointer`, name, p));
+      return;
+    }
+    const first = seen.find((s) => s.pointer === p);
+    if (first) {
+      errors.push({
+        server: `${at}/pointer`, rule: 'duplicate_pointer', pointer: mark([`${at}/pointer`, first.at], `${at}/pointer`),
+        detail: `${name}: ${fieldText(f)} is already set by ${by(first)}; a field takes one value.`,
+      });
+    }
+    seen.push({ pointer: p, i, at: `${at}/pointer` });
+    const k = f.kind;
+    const inRange = (x) => num(x) && (k.min === undefined || (x >= k.min && x <= k.max));
+    for (const key of ['min', 'max']) {
+      if (num(v[key]) && !inRange(v[key])) {
+        errors.push({
+          server: `${at}/${key}`, rule: 'design_range', pointer: `${at}/${key}`,
+          detail: `${name}: the bounds of a ${k.name} must lie from ${withUnit(k.min, k)} to ${withUnit(k.max, k)}; here ${key} ${withUnit(v[key], k)}.`,
+        });
+      }
+    }
+    const initial = documentValue(f);
+    const initialAt = fieldPointer(f);
+    if (inRange(v.min) && inRange(v.max) && num(initial) && !(v.min <= initial && initial <= v.max)) {
+      errors.push({
+        server: at, rule: 'bounds_order',
+        pointer: mark([`${at}/min`, initialAt, `${at}/max`], v.min > v.max || initial < v.min ? `${at}/min` : `${at}/max`),
+        detail: `${name} must keep min ≤ initial ≤ max; here min ${withUnit(v.min, k)}, initial ${withUnit(initial, k)} (the value of ${fieldText(f)}), max ${withUnit(v.max, k)}.`,
+      });
+    }
+    const ties = Array.isArray(v.tied) ? v.tied : [];
+    if (ties.length > MAX_TIES) {
+      errors.push({ server: `${at}/tied`, pointer: `${at}/tied`, detail: `${name}: at most ${MAX_TIES} tied fields; here ${ties.length}.` });
+    }
+    ties.forEach((tie, t) => {
+      const tat = `${at}/tied/${t}`;
+      const tname = `Tie ${t + 1} of design variable ${i + 1}`;
+      const q = pick(tie, 'pointer');
+      const g = mountField(q);
+      if (!g) {
+        errors.push(notAField(`${tat}/pointer`, tname, q));
+        return;
+      }
+      if (q === p) {
+        errors.push({
+          server: `${tat}/pointer`, rule: 'tie_to_self', pointer: `${tat}/pointer`,
+          detail: `${tname} names the variable's own field (${fieldText(f)}); tie another field.`,
+        });
+        return;
+      }
+      const j = vars.findIndex((w, x) => own[x] && w.pointer === q);
+      if (j >= 0) {
+        errors.push({
+          server: `${tat}/pointer`, rule: 'duplicate_pointer', also: 'tie_cycle',
+          pointer: mark([`${tat}/pointer`, `${VARIABLES}/${j}/pointer`], `${tat}/pointer`),
+          detail: `${tname}: ${fieldText(g)} is design variable ${j + 1}'s own field; a field takes one value, so vary it or tie it, not both.`,
+        });
+        return;
+      }
+      const before = seen.find((s) => s.pointer === q);
+      if (before) {
+        errors.push({
+          server: `${tat}/pointer`, rule: 'duplicate_pointer', pointer: mark([`${tat}/pointer`, before.at], `${tat}/pointer`),
+          detail: `${tname}: ${fieldText(g)} is already set by ${by(before)}; a field takes one value.`,
+        });
+        return;
+      }
+      seen.push({ pointer: q, i, t, at: `${tat}/pointer` });
+      if (g.kind !== k) {
+        errors.push({
+          server: `${tat}/pointer`, rule: 'tie_units', pointer: `${tat}/pointer`,
+          detail: `${tname}: ${fieldText(g)} is a ${g.kind.name}, the variable a ${k.name}; a tie joins fields of one kind and unit.`,
+        });
+        return;
+      }
+      const scale = pick(tie, 'scale') === undefined ? 1 : tie.scale;
+      if (k.min !== undefined && inRange(v.min) && inRange(v.max) && num(scale) && Math.abs(scale) <= TIE_SCALE) {
+        const lo = Math.min(v.min * scale, v.max * scale);
+        const hi = Math.max(v.min * scale, v.max * scale);
+        if (lo < k.min || hi > k.max) {
+          errors.push({
+            server: `${tat}/scale`, rule: 'design_range', pointer: `${tat}/scale`,
+            detail: `${tname}: at scale ${fmt(scale)} ${fieldText(g)} would range from ${withUnit(lo, k)} to ${withUnit(hi, k)}; a ${k.name} must lie from ${withUnit(k.min, k)} to ${withUnit(k.max, k)}.`,
+          });
+        }
+      }
+    });
+  });
+  return errors;
+}
+
+/** A server error of a design variable's rule, as the page words it (null when it is
+ *  none of those). */
+function variableError(e) {
+  if (!(e.pointer || '').startsWith(VARIABLES)) return null;
+  return variableErrors().find((l) => l.server === e.pointer
+    && (l.rule === undefined || l.rule === e.rule || l.also === e.rule)) || null;
+}
+
 /** Errors of one rule between the bounds of a counterweight become one, on the field
  *  the user edited (or the first one named), worded with the values. */
 function regroup(errors) {
@@ -777,7 +1143,7 @@ function regroup(errors) {
       out.push({ pointer: edited ? state.edited : e.pointer, detail: boundsMessage(Number(m[1])), rule: e.rule });
       continue;
     }
-    const term = termError(e);
+    const term = termError(e) || variableError(e);
     if (term) {
       if (seen.has(term.pointer)) continue;
       seen.add(term.pointer);
@@ -797,6 +1163,9 @@ function localErrors() {
     if (el.closest('fieldset[hidden], fieldset:disabled')) continue;
     const kind = el.dataset.kind;
     if (kind !== 'number' && kind !== 'integer') continue;
+    // A mount field shown twice (in its mount's row and as a variable's initial value)
+    // is checked once.
+    if (errors.some((e) => e.pointer === el.dataset.pointer)) continue;
     const text = el.value.trim();
     const label = fieldLabel(el.dataset.pointer);
     if (text === '') {
@@ -812,7 +1181,7 @@ function localErrors() {
     else if (el.dataset.below !== undefined && v >= Number(el.dataset.below)) errors.push({ pointer: el.dataset.pointer, detail: `${label}: less than ${el.dataset.below}.` });
   }
   if (!$('mounts-group').hidden) {
-    for (const e of termErrors()) if (!errors.some((x) => x.pointer === e.pointer)) errors.push(e);
+    for (const e of [...variableErrors(), ...termErrors()]) if (!errors.some((x) => x.pointer === e.pointer)) errors.push(e);
   }
   const weights = Array.isArray(state.doc.counterweights) ? state.doc.counterweights : [];
   weights.forEach((cw, i) => {
@@ -854,8 +1223,10 @@ function showFieldErrors(errors) {
   clearErrors();
   let first = null;
   for (const { pointer, detail } of errors) {
-    const el = form.querySelector(`[data-pointer="${CSS.escape(pointer)}"]`);
-    if (!el || el.closest('fieldset[hidden]')) {
+    // A mount field a variable varies is shown twice: mark the one edited.
+    const shown = [...form.querySelectorAll(`[data-pointer="${CSS.escape(pointer)}"]`)].filter((x) => !x.closest('fieldset[hidden]'));
+    const el = shown.includes(state.editedEl) ? state.editedEl : shown[0];
+    if (!el) {
       listError(pointer, detail);
       continue;
     }
@@ -1290,6 +1661,16 @@ async function start() {
       name: `mu${n}`, mechanism: 1, link: 'crank', radius_mm: 100, angle_deg: 180,
       min_kg: 0.01, initial_kg: 2, max_kg: 10,
     });
+    writeJson();
+    renderForm();
+  });
+  $('var-add').addEventListener('click', () => {
+    const design = state.doc.mounts_design;
+    if (!design || typeof design !== 'object') return;
+    if (!Array.isArray(design.variables)) design.variables = [];
+    const fresh = freshVariable(design.variables);
+    if (!fresh || design.variables.length >= MAX_VARIABLES) return;
+    design.variables.push(fresh);
     writeJson();
     renderForm();
   });
