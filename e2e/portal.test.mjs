@@ -510,6 +510,89 @@ describe('portal page', () => {
     assert.ok(!(await page.isChecked('input[data-term="decoupling"]')), 'a term the job did not use stays off');
   });
 
+  it('edits the design variables in the form (a second one added with a mirrored tie), checks their bounds in words and restores the rows from the job\'s address', { timeout: 150_000 }, async () => {
+    await resetForm();
+    await page.selectOption('[data-pointer="/kind"]', 'mounts');
+    const V = '/mounts_design/variables';
+    const field = (pointer) => `[data-pointer="${pointer}"]`;
+    const row = (i) => `#var-rows tr:nth-child(${i + 1})`;
+    assert.equal(await page.locator('#var-rows tr').count(), 1, 'the example design variable');
+    assert.equal(await page.inputValue(field(`${V}/0/pointer`)), '/engine/mounts/0/stiffness_n_per_mm/1');
+    assert.equal(await page.inputValue(`${row(0)} ${field('/engine/mounts/0/stiffness_n_per_mm/1')}`), '1900', 'the initial value is the mount\'s');
+    assert.equal(await page.locator(`${row(0)} .tie`).count(), 3, 'the example ties three mounts');
+    // The fields offered are those the server accepts: every component of the four mounts;
+    // a tie offers only fields of the variable's kind.
+    const offered = await page.$$eval(`${field(`${V}/0/pointer`)} option`, (os) => os.map((o) => o.value));
+    assert.equal(offered.length, 4 * 4 * 3);
+    assert.ok(offered.every((p) => /^\/engine\/mounts\/[0-3]\/(position_mm|stiffness_n_per_mm|damping_n_s_per_mm|orientation_deg)\/[012]$/.test(p)), `${offered}`);
+    const tieOffered = await page.$$eval(`${field(`${V}/0/tied/0/pointer`)} option`, (os) => os.map((o) => o.value));
+    assert.equal(tieOffered.length, 4 * 3);
+    assert.ok(tieOffered.every((p) => p.includes('/stiffness_n_per_mm/')), `${tieOffered}`);
+
+    await page.click('#var-add');
+    assert.equal(await page.locator('#var-rows tr').count(), 2);
+    await page.selectOption(field(`${V}/1/pointer`), '/engine/mounts/0/position_mm/0');
+    assert.equal(await page.inputValue(`${row(1)} ${field('/engine/mounts/0/position_mm/0')}`), '400');
+    await page.fill(field(`${V}/1/min`), '300');
+    await page.fill(field(`${V}/1/max`), '500');
+    await page.click(`${row(1)} button:has-text("Add tied field")`);
+    await page.click(`${row(1)} button:has-text("Add tied field")`);
+    assert.equal(await page.inputValue(field(`${V}/1/tied/0/pointer`)), '/engine/mounts/1/position_mm/0');
+    assert.equal(await page.inputValue(field(`${V}/1/tied/1/pointer`)), '/engine/mounts/2/position_mm/0');
+    assert.equal(await page.inputValue(field(`${V}/1/tied/1/scale`)), '-1', 'a mount on the other side is mirrored');
+    await page.click(`${row(1)} button[aria-label="remove tie 1 of design variable 2"]`);
+    const second = { pointer: '/engine/mounts/0/position_mm/0', min: 300, max: 500, tied: [{ pointer: '/engine/mounts/2/position_mm/0', scale: -1 }] };
+    assert.deepEqual((await jsonDocument()).mounts_design.variables[1], second);
+
+    // min > max: caught in the browser, on the field edited, in words; nothing is sent.
+    const posts = [];
+    const record = (request) => {
+      if (request.method() === 'POST' && new URL(request.url()).pathname === '/v1/jobs') posts.push(request.url());
+    };
+    page.on('request', record);
+    await page.fill(field(`${V}/1/max`), '250');
+    await page.click('#submit');
+    await page.waitForSelector(`${field(`${V}/1/max`)}[aria-invalid="true"]`);
+    const marked = await page.$$eval('[aria-invalid="true"]', (els) => els.map((e) => e.dataset.pointer));
+    assert.deepEqual(marked, [`${V}/1/max`]);
+    const note = await page.textContent(`td:has(${field(`${V}/1/max`)}) .field-error`);
+    assert.match(note, /Design variable 2 must keep min ≤ initial ≤ max; here min 300 mm, initial 400 mm \(the value of mount 1 x \(mm\)\), max 250 mm/);
+    page.off('request', record);
+    assert.deepEqual(posts, [], 'nothing was sent');
+    await page.fill(field(`${V}/1/max`), '500');
+    assert.equal(await page.getAttribute(field(`${V}/1/max`), 'aria-invalid'), null, 'editing clears the error');
+
+    await page.fill(field('/mounts_design/max_iters'), '5');
+    await page.fill(field('/mounts_design/swarm_size'), '4');
+    await page.fill(field('/name'), `e2e mounts variables ${RUN}`);
+    await page.locator('#mounts-group').screenshot({ path: join(SHOTS, 'portal-mount-variables.png') });
+    jobs.variables = await submitAndWaitFinished('succeeded');
+    const response = await fetch(`${BASE}/v1/jobs/${jobs.variables}/document`);
+    assert.equal(response.status, 200);
+    const variables = (await response.json()).mounts_design.variables;
+    assert.equal(variables.length, 2, 'both variables reach the document');
+    assert.equal(variables[0].pointer, '/engine/mounts/0/stiffness_n_per_mm/1');
+    assert.deepEqual(variables[0].tied.map((t) => t.pointer), [1, 2, 3].map((m) => `/engine/mounts/${m}/stiffness_n_per_mm/1`));
+    assert.deepEqual(variables[1], second);
+    await page.waitForSelector('#results:not([hidden]) table[data-table="mount-variables"]');
+    assert.equal((await tableRows('mount-variables')).length, 2);
+
+    await resetForm();
+    await page.goto(`${BASE}/?job=${jobs.variables}`);
+    await page.reload();
+    await page.waitForSelector('form[data-ready="true"]');
+    await page.waitForFunction((p) => document.querySelector(p) !== null, field(`${V}/1/tied/0/scale`));
+    assert.equal(await page.locator('#var-rows tr').count(), 2);
+    assert.equal(await page.inputValue(field(`${V}/0/pointer`)), '/engine/mounts/0/stiffness_n_per_mm/1');
+    assert.equal(await page.locator(`${row(0)} .tie`).count(), 3);
+    assert.equal(await page.inputValue(field(`${V}/1/pointer`)), '/engine/mounts/0/position_mm/0');
+    assert.equal(await page.inputValue(field(`${V}/1/min`)), '300');
+    assert.equal(await page.inputValue(`${row(1)} ${field('/engine/mounts/0/position_mm/0')}`), '400');
+    assert.equal(await page.inputValue(field(`${V}/1/max`)), '500');
+    assert.equal(await page.inputValue(field(`${V}/1/tied/0/pointer`)), '/engine/mounts/2/position_mm/0');
+    assert.equal(await page.inputValue(field(`${V}/1/tied/0/scale`)), '-1');
+  });
+
   it('pages through the job list beyond twenty', { timeout: 60_000 }, async () => {
     const quick = { preset: 'paper', analysis: false, sample_rate_hz: 2000, name: 'paging' };
     await Promise.all(Array.from({ length: 21 }, () => fetch(`${BASE}/v1/jobs`, {
