@@ -221,8 +221,11 @@ describe('portal page', () => {
     assert.equal(await plotsDone(), 'done', await page.textContent('#plots-note'));
     // The page redraws its plots 300 ms after a resize settles (the test went from phone
     // to desktop width just before): wait for that redraw, then check every image.
-    await page.waitForFunction(() => [...document.querySelectorAll('#plots img')].every((img) =>
-      img.complete && img.naturalWidth > 0 && Math.abs(img.naturalWidth - img.clientWidth) <= 40),
+    // (An empty box is a redraw under way, not a pass.)
+    await page.waitForFunction(() => document.querySelector('#plots').dataset.state === 'done'
+      && document.querySelectorAll('#plots img').length > 0
+      && [...document.querySelectorAll('#plots img')].every((img) =>
+        img.complete && img.naturalWidth > 0 && Math.abs(img.naturalWidth - img.clientWidth) <= 40),
     null, { timeout: 15_000 }).catch(() => {});
     const images = await page.$$eval('#plots img', (imgs) => imgs.map((img) => ({
       name: img.dataset.plot, complete: img.complete, width: img.naturalWidth, shown: img.clientWidth,

@@ -88,6 +88,8 @@ const state = {
   edited: null,
   /** The element last edited: of a field shown twice, the one marked. */
   editedEl: null,
+  /** The window's width when the plots shown were drawn. */
+  drawnWidth: window.innerWidth,
   /** The cursor of the next page of the job list, and the search it belongs to. */
   nextCursor: null,
   query: '',
@@ -1456,10 +1458,17 @@ async function finished(record) {
     const result = await callJson(jobPath(record.id, '/result'));
     if (record.id !== state.shownId) return;
     renderResult(record.id, result);
-    await renderPlots(record.id);
+    await drawPlots(record.id);
   } catch (e) {
     bannerFor(e, 'Fetching the result');
   }
+}
+
+/** Draws a job's plots at the width the window has now, and remembers it: a window
+ *  resized before the plots were drawn redraws them when it differs from that width. */
+function drawPlots(id) {
+  state.drawnWidth = window.innerWidth;
+  return renderPlots(id);
 }
 
 async function cancelJob(id) {
@@ -1695,15 +1704,13 @@ async function start() {
   });
   // Plots are drawn at the width they are shown: a much wider or narrower window
   // redraws them, so their text keeps its size.
-  let drawnWidth = window.innerWidth;
   let resizing = null;
   window.addEventListener('resize', () => {
     clearTimeout(resizing);
     resizing = setTimeout(() => {
-      const ratio = window.innerWidth / drawnWidth;
+      const ratio = window.innerWidth / state.drawnWidth;
       if ((ratio > 1.25 || ratio < 0.8) && state.shownId && !$('results').hidden) {
-        drawnWidth = window.innerWidth;
-        renderPlots(state.shownId);
+        drawPlots(state.shownId);
       }
     }, 300);
   });
