@@ -547,12 +547,15 @@ function tiesEditor(vars, i, own) {
     field.append(pointerSelect(`${at}/${t}/pointer`, `${name} field`, pick(tie, 'pointer'), own ? [own.kind] : VARIABLE_FIELDS));
     const scale = labelled('×', input(`${at}/${t}/scale`, 'number', `${name} scale`, pick(tie, 'scale'),
       { min: -TIE_SCALE, max: TIE_SCALE, optional: true, placeholder: '1' }));
-    row.append(field, scale, removeButton(`remove tie ${t + 1} of design variable ${i + 1}`, () => {
+    scale.className = 'scale';
+    const untie = removeButton(`remove tie ${t + 1} of design variable ${i + 1}`, () => {
       ties.splice(t, 1);
       if (ties.length === 0) delete v.tied;
       writeJson();
       renderForm();
-    }));
+    });
+    untie.textContent = 'Untie';
+    row.append(field, scale, untie);
     box.append(row);
   });
   const add = document.createElement('button');
