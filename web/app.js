@@ -44,6 +44,9 @@ const DEFAULTS = {
   },
   analysis: Object.fromEntries(ANALYSES.map((a) => [a, true])),
   max_points: 500,
+  // The portal's own choice (dcr's default is false): the plots then draw every series
+  // decimated by its extremes, so no peak is stepped over.
+  trace_extrema: true,
 };
 
 /** What a kind needs beyond the common document, added when the kind is chosen. */
@@ -176,7 +179,7 @@ function pretty(value, indent = '') {
 // ---------------------------------------------------------------- the form
 
 /** Top-level members in reading order: what the form edits first, the model last. */
-const ORDER = ['name', 'kind', 'balance', 'tradeoff', 'mounts_design', 'speeds', 'analysis', 'sample_rate_hz', 'max_points', 'counterweights', 'mechanism', 'engine'];
+const ORDER = ['name', 'kind', 'balance', 'tradeoff', 'mounts_design', 'speeds', 'analysis', 'sample_rate_hz', 'max_points', 'trace_extrema', 'counterweights', 'mechanism', 'engine'];
 
 function ordered(object, keys) {
   const rank = (k) => (keys.includes(k) ? keys.indexOf(k) : keys.length);
