@@ -110,10 +110,8 @@ fn extrema_hold_the_full_rate_peaks_and_stay_within_max_points() {
             .extrema
             .is_none()
     );
-    assert_eq!(
-        serde_json::to_value(&with.rms).unwrap(),
-        serde_json::to_value(&without.rms).unwrap()
-    );
+    let rms = |d: &ResultDocument| serde_json::to_value(d).unwrap()["rms"].clone();
+    assert_eq!(rms(&with), rms(&without));
 
     let response = with.response.as_ref().unwrap();
     let mut stride_missed = false;

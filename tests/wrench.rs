@@ -187,9 +187,9 @@ fn bulk_wrench_readers_equal_the_per_sample_sum() {
     assert_eq!(all.len(), d.samples());
     let picks: Vec<usize> = (0..d.samples()).step_by(7).collect();
     let at = d.wrench_at(&masses, &picks);
-    for k in 0..d.samples() {
+    for (k, got) in all.iter().enumerate() {
         let w = d.wrench(&masses, k);
-        assert_eq!(all[k].map(f64::to_bits), w.map(f64::to_bits), "sample {k}");
+        assert_eq!(got.map(f64::to_bits), w.map(f64::to_bits), "sample {k}");
     }
     for (i, &k) in picks.iter().enumerate() {
         let w = d.wrench(&masses, k);

@@ -25,6 +25,8 @@ const MOUNT_FIELDS = [
   ['position_mm', 'x', 0], ['position_mm', 'y', 1], ['position_mm', 'z', 2],
   ['stiffness_n_per_mm', 'kx', 0, 0], ['stiffness_n_per_mm', 'ky', 1, 0], ['stiffness_n_per_mm', 'kz', 2, 0],
   ['damping_n_s_per_mm', 'cx', 0, 0], ['damping_n_s_per_mm', 'cy', 1, 0], ['damping_n_s_per_mm', 'cz', 2, 0],
+  // The mount's local axes rotated by these angles (°) relative to the engine frame.
+  ['orientation_deg', 'rx', 0], ['orientation_deg', 'ry', 1], ['orientation_deg', 'rz', 2],
 ];
 
 /** The settings `dcr` applies when a field is absent, written out so the form shows them;
