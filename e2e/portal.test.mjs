@@ -327,11 +327,20 @@ describe('portal page', () => {
     await page.fill('[data-pointer="/counterweights/0/mass_kg"]', '0.5');
     await page.fill('[data-pointer="/speeds/cs/rpm"]', '2500');
     await page.fill('[data-pointer="/name"]', `e2e analyze 2500 rpm ${RUN}`);
+    // The block's centre of gravity, inertia and a mount's orientation from the form.
+    await page.fill('[data-pointer="/engine/cog_mm/1"]', '5');
+    await page.fill('[data-pointer="/engine/inertia_kg_mm2/zz"]', '65000000');
+    await page.fill('[data-pointer="/engine/mounts/0/orientation_deg/2"]', '10');
     jobs.analyze = await submitAndWaitFinished('succeeded');
     await page.waitForSelector('#results:not([hidden]) table[data-table="modes"]');
     const masses = await tableRows('counterweights');
     assert.equal(masses[0].numbers[0], 0.5);
     assert.equal(await page.locator('table[data-table="objective"]').count(), 0, 'no optimisation');
+    const stored = await (await fetch(`${BASE}/v1/jobs/${jobs.analyze}/document`)).json();
+    assert.equal(stored.engine.cog_mm[1], 5);
+    assert.equal(stored.engine.inertia_kg_mm2.zz, 65000000);
+    assert.equal(stored.engine.mounts[0].orientation_deg[2], 10);
+    assert.equal(stored.trace_extrema, true, 'the portal asks for every peak of the traces');
   });
 
   it('restores a past job and its own inputs from its address after a reload', { timeout: 60_000 }, async () => {
@@ -345,6 +354,8 @@ describe('portal page', () => {
     assert.equal(await page.inputValue('[data-pointer="/kind"]'), 'analyze');
     assert.equal(await page.inputValue('[data-pointer="/counterweights/0/mass_kg"]'), '0.5');
     assert.equal(await page.inputValue('[data-pointer="/name"]'), `e2e analyze 2500 rpm ${RUN}`);
+    assert.equal(await page.inputValue('[data-pointer="/engine/cog_mm/1"]'), '5');
+    assert.equal(await page.inputValue('[data-pointer="/engine/mounts/0/orientation_deg/2"]'), '10');
     assert.match(await page.textContent('#shown-inputs'), new RegExp(`inputs of job .*${jobs.analyze.slice(0, 8)}`));
     assert.ok((await page.textContent('#run-id')).includes(jobs.analyze));
     // Clicking another job in the list shows its inputs and puts it in the address.
