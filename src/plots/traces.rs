@@ -250,8 +250,13 @@ pub fn mount_forces(data: &ResultDocument, size: (u32, u32)) -> Result<String, P
             let mut panel = Panel::new(format!("Mount {}", m + 1), "Time (s)", "|f| (N)");
             for &(case, c) in &cases {
                 let (color, label) = chart::case_style(case);
-                let (x, y) = match &c.traces.extrema {
-                    Some(e) => (&e.mount_force_n[m].time_s, &e.mount_force_n[m].values),
+                let (x, y) = match c
+                    .traces
+                    .extrema
+                    .as_ref()
+                    .and_then(|e| e.mount_force_n.get(m))
+                {
+                    Some(e) => (&e.time_s, &e.values),
                     None => (&c.traces.time_s, &c.traces.mount_force_n[m]),
                 };
                 panel.series.push(Series {
