@@ -44,11 +44,6 @@ pub struct CaseResponse {
     pub mount_forces: Vec<Vec<Vector3<f64>>>,
 }
 
-/// The wrench samples F0 + Σ μ_j G_j of a decomposition.
-fn excitation(d: &Decomposition, masses: &[f64]) -> Vec<[f64; 6]> {
-    d.wrench_samples(masses)
-}
-
 /// Engine-frame position of mechanism 1's crank bearing O2 (m), the default FRF point.
 pub fn crank_bearing(job: &Job) -> Vector3<f64> {
     Frame::new(&job.mechanism, &job.mechanism.placements[0]).position(Link::Crank, [0.0, 0.0])
@@ -121,7 +116,7 @@ pub fn analyse(
             vibration::verification(
                 &system,
                 &discretised,
-                &excitation(&d, masses),
+                &d.wrench_samples(masses),
                 revolution,
                 start,
                 v.window_s,
@@ -159,7 +154,7 @@ fn response(
     let cases = cases
         .into_iter()
         .map(|(case, masses)| {
-            let states = vibration::simulate(&discretised, &excitation(d, masses))?;
+            let states = vibration::simulate(&discretised, &d.wrench_samples(masses))?;
             Ok(CaseResponse {
                 case,
                 velocity: std::array::from_fn(|c| states.iter().map(|z| z[6 + c]).collect()),

@@ -5,7 +5,9 @@
 use super::chart::{self, Panel, Series};
 use super::{PlotError, Profile, natural_frequencies_hz, response_cases};
 use crate::domain::{Axis, Case, Component};
-use crate::report::{Extrema, ResponseCase, ResultDocument, Traces, Xyz};
+use crate::report::{
+    Extrema, ResponseCase, ResponseExtrema, ResponseTraces, ResultDocument, Traces, Xyz,
+};
 
 /// Which wrench part: forces `Fx Fy Fz` in N or moments `Tx Ty Tz` in N·mm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,15 +67,21 @@ pub fn wrench(
             let mut panel = Panel::new(name, "Time (s)", format!("{name} ({unit})"));
             for case in [Case::Unbalanced, Case::Balanced] {
                 let (color, label) = chart::case_style(case);
+                let (strided, extrema) = match case {
+                    Case::Unbalanced => (
+                        &traces.unbalanced,
+                        traces.extrema.as_ref().map(|e| &e.unbalanced),
+                    ),
+                    _ => (
+                        &traces.balanced,
+                        traces.extrema.as_ref().map(|e| &e.balanced),
+                    ),
+                };
                 // The series decimated by their extremes when the result has them: every
                 // peak the stride of `time_s` steps over is drawn.
-                let (x, y) = match (&traces.extrema, case) {
-                    (Some(e), Case::Unbalanced) => {
-                        (&e.unbalanced.get(c).time_s, &e.unbalanced.get(c).values)
-                    }
-                    (Some(e), _) => (&e.balanced.get(c).time_s, &e.balanced.get(c).values),
-                    (None, Case::Unbalanced) => (&traces.time_s, traces.unbalanced.get(c)),
-                    (None, _) => (&traces.time_s, traces.balanced.get(c)),
+                let (x, y) = match extrema.map(|e| e.get(c)) {
+                    Some(e) => (&e.time_s, &e.values),
+                    None => (&traces.time_s, strided.get(c)),
                 };
                 panel.series.push(Series {
                     label: label.into(),
@@ -135,12 +143,20 @@ fn shared<'a>(x: &'a [f64], values: &'a Xyz<Vec<f64>>) -> Xyz<(&'a [f64], &'a [f
     Xyz::from_array([Axis::X, Axis::Y, Axis::Z].map(|a| (x, by_axis(values, a).as_slice())))
 }
 
-/// Series decimated by their extremes, each at its own times.
-fn own(e: &Xyz<Extrema>) -> Xyz<(&[f64], &[f64])> {
-    Xyz::from_array([Axis::X, Axis::Y, Axis::Z].map(|a| {
-        let s = by_axis(e, a);
-        (s.time_s.as_slice(), s.values.as_slice())
-    }))
+/// A response case's per-axis series: decimated by their extremes, each at its own times,
+/// when the result has them (every peak the stride steps over is drawn), else strided.
+fn traced<'a>(
+    c: &'a ResponseCase,
+    extrema: impl Fn(&'a ResponseExtrema) -> &'a Xyz<Extrema>,
+    strided: impl Fn(&'a ResponseTraces) -> &'a Xyz<Vec<f64>>,
+) -> Xyz<(&'a [f64], &'a [f64])> {
+    match c.traces.extrema.as_ref().map(extrema) {
+        Some(e) => Xyz::from_array([Axis::X, Axis::Y, Axis::Z].map(|a| {
+            let s = by_axis(e, a);
+            (s.time_s.as_slice(), s.values.as_slice())
+        })),
+        None => shared(&c.traces.time_s, strided(&c.traces)),
+    }
 }
 
 /// One panel per engine axis, one series per response case.
@@ -174,13 +190,7 @@ fn axis_panels<'a>(
 pub fn velocity(data: &ResultDocument, size: (u32, u32)) -> Result<String, PlotError> {
     let cases: Vec<_> = cases(data, "velocity traces")?
         .into_iter()
-        .map(|(case, c)| {
-            let series = match &c.traces.extrema {
-                Some(e) => own(&e.velocity_mm_s),
-                None => shared(&c.traces.time_s, &c.traces.velocity_mm_s),
-            };
-            (case, series)
-        })
+        .map(|(case, c)| (case, traced(c, |e| &e.velocity_mm_s, |t| &t.velocity_mm_s)))
         .collect();
     let panels = axis_panels(&cases, "Time (s)", |a| format!("Velocity Y{a} (mm/s)"), &[]);
     let (panels, omitted) = chart::without_flat(panels);
@@ -216,10 +226,11 @@ pub fn angular_velocity(data: &ResultDocument, size: (u32, u32)) -> Result<Strin
     let cases: Vec<_> = cases(data, "angular velocity traces")?
         .into_iter()
         .map(|(case, c)| {
-            let series = match &c.traces.extrema {
-                Some(e) => own(&e.angular_velocity_rad_s),
-                None => shared(&c.traces.time_s, &c.traces.angular_velocity_rad_s),
-            };
+            let series = traced(
+                c,
+                |e| &e.angular_velocity_rad_s,
+                |t| &t.angular_velocity_rad_s,
+            );
             (case, series)
         })
         .collect();
