@@ -106,7 +106,7 @@ pub fn execute(command: &Command) -> Result<String, CliError> {
             let out = if *pretty {
                 serde_json::to_string_pretty(&result)?
             } else {
-                serde_json::to_string(&result)?
+                result.to_json(job.cost().result_bytes)?
             };
             Ok(out)
         }

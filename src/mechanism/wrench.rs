@@ -13,6 +13,7 @@ use super::placement::Frame;
 use super::rms::{RmsValues, rms_from_sums};
 use crate::domain::{Counterweight, Link, Linkage, Mechanism, SpeedProfile};
 use nalgebra::{Complex, Vector3};
+use std::mem::MaybeUninit;
 
 /// F0 and the G_j sampled at t_k = k / fs (components in the order of
 /// [`crate::domain::Component::WRENCH`]: Fx, Fy, Fz in N, Tx, Ty, Tz in N·m), stored column-wise: series (basis, component)
@@ -81,27 +82,33 @@ impl EngineMap {
 
 /// The six component series of `basis` at samples `first .. first + n`.
 fn block_series(
-    data: &mut [f64],
+    data: &mut [MaybeUninit<f64>],
     samples: usize,
     basis: usize,
     first: usize,
     n: usize,
-) -> [&mut [f64]; 6] {
+) -> [&mut [MaybeUninit<f64>]; 6] {
     let mut series = data[basis * 6 * samples..(basis + 1) * 6 * samples]
         .chunks_exact_mut(samples)
         .map(|s| &mut s[first..first + n]);
     std::array::from_fn(|_| series.next().expect("six components"))
 }
 
-/// `len` zeros, written rather than taken zeroed from the allocator: the fill's first
-/// touch of each page is a read-modify-write, which on fresh `calloc` pages faults twice
-/// (the shared zero page, then a copy on write); writing the zeros first faults each
-/// page once. Where the allocator reuses freed memory, as in a long-running service,
-/// calloc would have written them too.
-fn zeroed_by_writing(len: usize) -> Vec<f64> {
-    let mut data = Vec::with_capacity(len);
-    data.resize(len, 0.0);
-    data
+/// Adds `v` to a sample of a series. `FIRST` for the series' first body in a block, whose
+/// samples are not written yet: they become 0 + v, the very number (−0 included) that
+/// adding v to a zeroed sample gives, so the buffer is never zeroed beforehand (that
+/// pass cost as much as a tenth of a balance job).
+///
+/// # Safety
+/// Without `FIRST`, `o` must have been written (by a `FIRST` call) before.
+#[inline(always)]
+unsafe fn accumulate<const FIRST: bool>(o: &mut MaybeUninit<f64>, v: f64) {
+    if FIRST {
+        o.write(0.0 + v);
+    } else {
+        // SAFETY: the caller guarantees that `o` is initialised.
+        unsafe { *o.assume_init_mut() += v }
+    }
 }
 
 /// Samples per block of [`Decomposition::compute`]: a block's kinematics stay in L1, and
@@ -158,9 +165,17 @@ impl BlockKinematics {
     }
 
     /// Adds the engine-frame wrench of `body` at the first `n` lanes to the six
-    /// component series `out`.
+    /// component series `out` (see [`accumulate`] for `FIRST`).
+    ///
+    /// # Safety
+    /// Without `FIRST`, the first `n` samples of `out` must have been written.
     #[inline(always)]
-    fn add_body(&self, body: &PlacedBody, n: usize, out: [&mut [f64]; 6]) {
+    unsafe fn add_body<const FIRST: bool>(
+        &self,
+        body: &PlacedBody,
+        n: usize,
+        out: [&mut [MaybeUninit<f64>]; 6],
+    ) {
         let n = n.min(BLOCK);
         let k = FourBarState::index(body.link);
         let (e, u, alpha) = (&self.e[k], &self.u[k], &self.alpha[k]);
@@ -180,7 +195,9 @@ impl BlockKinematics {
             .into_iter()
             .enumerate()
             {
-                *o += map[c][0] * fx + map[c][1] * fy + map[c][2] * mz;
+                let v = map[c][0] * fx + map[c][1] * fy + map[c][2] * mz;
+                // SAFETY: passed on from the caller.
+                unsafe { accumulate::<FIRST>(o, v) }
             }
         }
     }
@@ -190,8 +207,16 @@ impl BlockKinematics {
     /// Adds the part of a unit point mass's wrench that is linear in its body position,
     /// along the body direction `body.point` (the m·ρ columns of
     /// [`super::coordinates`]): force −u·d, moment O × (−u·d) + (e·d) × (−a_O).
+    ///
+    /// # Safety
+    /// As [`BlockKinematics::add_body`].
     #[inline(always)]
-    fn add_arm(&self, body: &PlacedBody, n: usize, out: [&mut [f64]; 6]) {
+    unsafe fn add_arm<const FIRST: bool>(
+        &self,
+        body: &PlacedBody,
+        n: usize,
+        out: [&mut [MaybeUninit<f64>]; 6],
+    ) {
         let n = n.min(BLOCK);
         let k = FourBarState::index(body.link);
         let (e, u) = (&self.e[k], &self.u[k]);
@@ -211,7 +236,9 @@ impl BlockKinematics {
             .into_iter()
             .enumerate()
             {
-                *o += map[c][0] * fx + map[c][1] * fy + map[c][2] * mz;
+                let v = map[c][0] * fx + map[c][1] * fy + map[c][2] * mz;
+                // SAFETY: passed on from the caller.
+                unsafe { accumulate::<FIRST>(o, v) }
             }
         }
     }
@@ -311,28 +338,46 @@ struct MechanismBodies<'a> {
 /// where the CPU can (the results differ from the SSE2 build only in the last bits).
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 fn fill(
-    data: &mut [f64],
+    data: &mut [MaybeUninit<f64>],
     samples: usize,
     profile: &SpeedProfile,
     sample_rate: f64,
     bodies: &MechanismBodies,
 ) {
+    let bases = data.len() / (6 * samples.max(1));
     let mut kin = BlockKinematics::new(bodies.linkage);
     let mut crank = BlockCrank::new();
+    // Per basis, whether the current block's samples of its series are written yet.
+    let mut written = vec![false; bases];
     for first in (0..samples).step_by(BLOCK) {
         let n = BLOCK.min(samples - first);
         crank.fill(profile, sample_rate, first);
-        // `data` starts zeroed: F0 sums the links of both mechanisms, each G_j is one body.
+        written.fill(false);
+        // F0 sums the links of both mechanisms, each G_j is one body.
         for m in 0..2 {
             kin.solve(bodies.linkage, &crank, bodies.phases[m]);
-            for body in &bodies.links[m] {
-                kin.add_body(body, n, block_series(data, samples, 0, first, n));
+            let links = bodies.links[m].iter().map(|body| (0, body, false));
+            let attached = bodies.attached[m].iter().map(|(b, body)| (*b, body, false));
+            let arms = bodies.arms[m].iter().map(|(b, body)| (*b, body, true));
+            for (basis, body, arm) in links.chain(attached).chain(arms) {
+                let out = block_series(data, samples, basis, first, n);
+                // SAFETY: a basis's block is added to (FIRST = false) only after its first
+                // body in this block wrote it, which `written` records.
+                unsafe {
+                    match (arm, written[basis]) {
+                        (false, false) => kin.add_body::<true>(body, n, out),
+                        (false, true) => kin.add_body::<false>(body, n, out),
+                        (true, false) => kin.add_arm::<true>(body, n, out),
+                        (true, true) => kin.add_arm::<false>(body, n, out),
+                    }
+                }
+                written[basis] = true;
             }
-            for (basis, body) in &bodies.attached[m] {
-                kin.add_body(body, n, block_series(data, samples, *basis, first, n));
-            }
-            for (basis, body) in &bodies.arms[m] {
-                kin.add_arm(body, n, block_series(data, samples, *basis, first, n));
+        }
+        // A basis no body touches (none today) stays zero.
+        for basis in (0..bases).filter(|&b| !written[b]) {
+            for s in block_series(data, samples, basis, first, n) {
+                s.fill(MaybeUninit::new(0.0));
             }
         }
     }
@@ -350,7 +395,8 @@ impl Decomposition {
         let samples = profile.sample_count(sample_rate);
         let layout = ColumnLayout::new(counterweights);
         let bases = layout.columns + 1;
-        let mut data = zeroed_by_writing(bases * 6 * samples);
+        let len = bases * 6 * samples;
+        let mut data: Vec<f64> = Vec::with_capacity(len);
         let frames = mechanism.placements.map(|p| Frame::new(mechanism, &p));
         let maps = frames.map(|f| EngineMap::new(&f, cog));
         let linkage = &mechanism.linkage;
@@ -413,7 +459,16 @@ impl Decomposition {
             arms: &arms,
             phases,
         };
-        fill(&mut data, samples, profile, sample_rate, &bodies);
+        fill(
+            &mut data.spare_capacity_mut()[..len],
+            samples,
+            profile,
+            sample_rate,
+            &bodies,
+        );
+        // SAFETY: `fill` wrote every sample of every series (each block of each basis
+        // either by its bodies or as zeros).
+        unsafe { data.set_len(len) };
         Decomposition {
             samples,
             sample_rate,

@@ -332,7 +332,8 @@ impl Runtime {
         let span = tracing::Span::current();
         let mut task = tokio::task::spawn_blocking(move || {
             let _enter = span.enter();
-            job.run(&control).map(|doc| serde_json::to_string(&doc))
+            job.run(&control)
+                .map(|doc| doc.to_json(job.cost().result_bytes))
         });
         let deadline = started + self.config.job_timeout;
         let mut shutdown = self.shutdown.subscribe();

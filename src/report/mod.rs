@@ -146,6 +146,16 @@ pub struct ResultDocument {
 }
 
 impl ResultDocument {
+    /// The document as compact JSON, written into a buffer of `capacity` bytes (the job's
+    /// estimate of its result): grown by doubling instead, a 300 KB document was copied
+    /// about twenty times over.
+    pub fn to_json(&self, capacity: u64) -> serde_json::Result<String> {
+        let capacity = usize::try_from(capacity).unwrap_or(usize::MAX).min(1 << 30);
+        let mut out = Vec::with_capacity(capacity);
+        serde_json::to_writer(&mut out, self)?;
+        Ok(String::from_utf8(out).expect("serde_json writes UTF-8"))
+    }
+
     /// The engine sections every balance and analyze result has: the masses, the
     /// profiles' sampling, Table 4 and the traces, with `masses` as the balanced case.
     pub fn engine(
