@@ -23,10 +23,12 @@ fn main() {
     // One-shot commands keep stderr for errors; `RUST_LOG=info` shows timings.
     dcr::service::telemetry::init(cli.log_json, "warn");
     match execute(&cli.command) {
-        Ok(out) => {
-            let mut stdout = std::io::stdout().lock();
+        Ok(mut out) => {
+            // One write with its newline: stdout is line-buffered, and a document written
+            // before its newline was scanned end to end for one (a 300 KB result).
+            out.push('\n');
             // A closed pipe (`dcr run job.json | head`) is not an error worth a panic.
-            let _ = writeln!(stdout, "{out}");
+            let _ = std::io::stdout().lock().write_all(out.as_bytes());
         }
         Err(e) => {
             eprint!("error: {e}");
