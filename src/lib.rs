@@ -50,3 +50,96 @@ pub fn tune_allocator() {
         libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
     }
 }
+
+/// Asks the kernel to map the pages of a buffer about to be written, in one call, instead
+/// of one page fault per 4 KiB page on the first touch (a balance job's decomposition is
+/// 760 pages; `dcr run` made 1 060 faults, now 300). Pages already mapped, as in memory the
+/// allocator reuses, are left as they are, and so is the content: MADV_POPULATE_WRITE only
+/// maps. On other systems, or a kernel before 5.14 (the call fails), the pages fault in as
+/// they are touched, as before.
+fn prefault<T>(buffer: &mut [std::mem::MaybeUninit<T>]) {
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let start = buffer.as_mut_ptr() as usize;
+        let end = start + std::mem::size_of_val(buffer);
+        let first = start.next_multiple_of(PAGE);
+        if end > first + PAGE {
+            // SAFETY: the whole pages advised lie inside `buffer`, which is borrowed
+            // exclusively here; madvise neither reads nor writes their content.
+            unsafe {
+                libc::madvise(
+                    first as *mut libc::c_void,
+                    (end - first) / PAGE * PAGE,
+                    libc::MADV_POPULATE_WRITE,
+                );
+            }
+        }
+    }
+}
+
+/// An empty vector with room for `capacity` values whose pages are mapped already (see
+/// [`prefault`]): for the megabytes of samples and states a job writes once, front to back.
+pub fn prefaulted<T>(capacity: usize) -> Vec<T> {
+    let mut v = Vec::with_capacity(capacity);
+    prefault(v.spare_capacity_mut());
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    /// Minor page faults of this thread so far.
+    #[cfg(target_os = "linux")]
+    fn minor_faults() -> i64 {
+        // SAFETY: getrusage writes the struct it is given; RUSAGE_THREAD is valid on Linux.
+        unsafe {
+            let mut usage: libc::rusage = std::mem::zeroed();
+            assert_eq!(libc::getrusage(libc::RUSAGE_THREAD, &mut usage), 0);
+            usage.ru_minflt
+        }
+    }
+
+    #[test]
+    fn a_prefaulted_vector_is_empty_with_its_capacity_and_holds_what_is_written() {
+        for n in [0, 1, 511, 4096, 100_000] {
+            let mut v: Vec<f64> = super::prefaulted(n);
+            assert!(v.is_empty() && v.capacity() >= n, "{n}");
+            v.extend((0..n).map(|i| i as f64));
+            assert!(v.iter().enumerate().all(|(i, &x)| x == i as f64), "{n}");
+        }
+    }
+
+    /// 8 MiB written into a prefaulted vector fault no page in (2 048 pages otherwise),
+    /// where the kernel has MADV_POPULATE_WRITE (5.14 and later); skipped before.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn writing_a_prefaulted_vector_takes_no_page_faults() {
+        let n = 1 << 20;
+        let mut control: Vec<f64> = Vec::with_capacity(n);
+        let before = minor_faults();
+        control.extend((0..n).map(|i| i as f64));
+        let unprepared = minor_faults() - before;
+        let mut v: Vec<f64> = super::prefaulted(n);
+        let before = minor_faults();
+        v.extend((0..n).map(|i| i as f64));
+        let prepared = minor_faults() - before;
+        assert_eq!(v, control);
+        if unprepared < 1000 {
+            eprintln!("skipped: the allocator reused mapped memory ({unprepared} faults)");
+            return;
+        }
+        // SAFETY: probing the advice on the vector's own (mapped) pages changes nothing.
+        let supported = unsafe {
+            let page = (v.as_mut_ptr() as usize).next_multiple_of(4096);
+            libc::madvise(page as *mut libc::c_void, 4096, libc::MADV_POPULATE_WRITE) == 0
+        };
+        if !supported {
+            eprintln!("skipped: this kernel has no MADV_POPULATE_WRITE");
+            return;
+        }
+        assert!(
+            prepared <= 2,
+            "{prepared} faults writing a prefaulted 8 MiB vector ({unprepared} without)"
+        );
+    }
+}

@@ -37,7 +37,7 @@ impl RmsForms {
     pub fn new(d: &Decomposition) -> RmsForms {
         let bases = d.counterweights() + 1;
         let factors = std::array::from_fn(|c| {
-            let mut columns = Vec::with_capacity(d.samples() * bases);
+            let mut columns = crate::prefaulted(d.samples() * bases);
             for b in 0..bases {
                 columns.extend_from_slice(d.series(b, c));
             }

@@ -396,7 +396,7 @@ impl Decomposition {
         let layout = ColumnLayout::new(counterweights);
         let bases = layout.columns + 1;
         let len = bases * 6 * samples;
-        let mut data: Vec<f64> = Vec::with_capacity(len);
+        let mut data: Vec<f64> = crate::prefaulted(len);
         let frames = mechanism.placements.map(|p| Frame::new(mechanism, &p));
         let maps = frames.map(|f| EngineMap::new(&f, cog));
         let linkage = &mechanism.linkage;
@@ -539,7 +539,8 @@ impl Decomposition {
     /// six times `bases` series per sample.
     pub fn wrench_samples(&self, masses: &[f64]) -> Vec<[f64; 6]> {
         debug_assert_eq!(masses.len(), self.counterweights());
-        let mut out = vec![[0.0; 6]; self.samples()];
+        let mut out = crate::prefaulted(self.samples());
+        out.resize(self.samples(), [0.0; 6]);
         for c in 0..6 {
             for (w, &f) in out.iter_mut().zip(self.series(0, c)) {
                 w[c] = f;

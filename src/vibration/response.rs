@@ -107,7 +107,7 @@ pub fn simulate(
     {
         return Err(VibrationError::NonFiniteExcitation { index });
     }
-    let mut out = Vec::with_capacity(excitation.len());
+    let mut out = crate::prefaulted(excitation.len());
     if excitation.is_empty() {
         return Ok(out);
     }
@@ -128,14 +128,13 @@ pub fn mount_forces(system: &System, states: &[[f64; 12]]) -> Vec<Vec<Vector3<f6
         .iter()
         .map(|mount| {
             let t = point_transform(&mount.position);
-            states
-                .iter()
-                .map(|z| {
-                    let x = Vector6::from_column_slice(&z[..6]);
-                    let v = Vector6::from_column_slice(&z[6..]);
-                    mount.stiffness * (t * x) + mount.damping * (t * v)
-                })
-                .collect()
+            let mut forces = crate::prefaulted(states.len());
+            forces.extend(states.iter().map(|z| {
+                let x = Vector6::from_column_slice(&z[..6]);
+                let v = Vector6::from_column_slice(&z[6..]);
+                mount.stiffness * (t * x) + mount.damping * (t * v)
+            }));
+            forces
         })
         .collect()
 }
