@@ -53,10 +53,12 @@ pub fn tune_allocator() {
 
 /// Asks the kernel to map the pages of a buffer about to be written, in one call, instead
 /// of one page fault per 4 KiB page on the first touch (a balance job's decomposition is
-/// 760 pages; `dcr run` made 1 060 faults, now 300). Pages already mapped, as in memory the
-/// allocator reuses, are left as they are, and so is the content: MADV_POPULATE_WRITE only
-/// maps. On other systems, or a kernel before 5.14 (the call fails), the pages fault in as
-/// they are touched, as before.
+/// 760 pages; `dcr run` made 1 060 faults, now 235). Memory the allocator reuses, as in the
+/// service and the benches, is mapped already: there the call would only walk the pages
+/// (118 µs for 3 MB here), so a buffer whose last page is resident is left alone (one
+/// `mincore`, about 1.5 µs). MADV_POPULATE_WRITE only maps, it does not touch the content.
+/// On other systems, or a kernel before 5.14 (the call fails), the pages fault in as they
+/// are touched, as before.
 fn prefault<T>(buffer: &mut [std::mem::MaybeUninit<T>]) {
     #[cfg(target_os = "linux")]
     {
@@ -64,16 +66,20 @@ fn prefault<T>(buffer: &mut [std::mem::MaybeUninit<T>]) {
         let start = buffer.as_mut_ptr() as usize;
         let end = start + std::mem::size_of_val(buffer);
         let first = start.next_multiple_of(PAGE);
-        if end > first + PAGE {
-            // SAFETY: the whole pages advised lie inside `buffer`, which is borrowed
-            // exclusively here; madvise neither reads nor writes their content.
-            unsafe {
-                libc::madvise(
-                    first as *mut libc::c_void,
-                    (end - first) / PAGE * PAGE,
-                    libc::MADV_POPULATE_WRITE,
-                );
+        if end <= first + PAGE {
+            return;
+        }
+        let len = (end - first) / PAGE * PAGE;
+        let mut resident = 0u8;
+        // SAFETY: the whole pages named lie inside `buffer`, which is borrowed exclusively
+        // here; mincore writes one byte for the one page it is asked about, and madvise
+        // neither reads nor writes the pages' content.
+        unsafe {
+            let last = (first + len - PAGE) as *mut libc::c_void;
+            if libc::mincore(last, PAGE, &mut resident) == 0 && resident & 1 == 1 {
+                return;
             }
+            libc::madvise(first as *mut libc::c_void, len, libc::MADV_POPULATE_WRITE);
         }
     }
 }
