@@ -53,7 +53,7 @@ pub fn tune_allocator() {
 
 /// Asks the kernel to map the pages of a buffer about to be written, in one call, instead
 /// of one page fault per 4 KiB page on the first touch (a balance job's decomposition is
-/// 760 pages; `dcr run` made 1 060 faults, now 235). Memory the allocator reuses, as in the
+/// 760 pages; `dcr run` made 1 060 faults, now 209). Memory the allocator reuses, as in the
 /// service and the benches, is mapped already: there the call would only walk the pages
 /// (118 µs for 3 MB here), so a buffer whose last page is resident is left alone (one
 /// `mincore`, about 1.5 µs). MADV_POPULATE_WRITE only maps, it does not touch the content.
