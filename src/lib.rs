@@ -115,12 +115,14 @@ mod tests {
         }
     }
 
-    /// 8 MiB written into a prefaulted vector fault no page in (2 048 pages otherwise),
-    /// where the kernel has MADV_POPULATE_WRITE (5.14 and later); skipped before.
+    /// 64 MiB written into a prefaulted vector fault no page in (16 384 pages otherwise),
+    /// where the kernel has MADV_POPULATE_WRITE (5.14 and later); skipped before. Above
+    /// glibc's largest mmap threshold (32 MiB), both vectors are fresh mappings, never
+    /// memory another test freed.
     #[cfg(target_os = "linux")]
     #[test]
     fn writing_a_prefaulted_vector_takes_no_page_faults() {
-        let n = 1 << 20;
+        let n = 8 << 20;
         let mut control: Vec<f64> = Vec::with_capacity(n);
         let before = minor_faults();
         control.extend((0..n).map(|i| i as f64));
@@ -145,7 +147,7 @@ mod tests {
         }
         assert!(
             prepared <= 2,
-            "{prepared} faults writing a prefaulted 8 MiB vector ({unprepared} without)"
+            "{prepared} faults writing a prefaulted 64 MiB vector ({unprepared} without)"
         );
     }
 }
