@@ -69,8 +69,13 @@ async function submitAndWaitFinished(status, timeout = 90_000) {
 }
 
 async function plotsDone() {
-  await page.waitForFunction(() => ['done', 'unavailable', 'error'].includes(document.querySelector('#plots').dataset.state));
-  return page.$eval('#plots', (el) => el.dataset.state);
+  // The settled state, read in the same evaluation that sees it: a second read could
+  // already see the redraw a resize starts ('loading').
+  const settled = await page.waitForFunction(() => {
+    const state = document.querySelector('#plots').dataset.state;
+    return ['done', 'unavailable', 'error'].includes(state) && state;
+  });
+  return settled.jsonValue();
 }
 
 /** The text of a file the page offers when `selector` is clicked. */
