@@ -84,8 +84,9 @@ fn prefault<T>(buffer: &mut [std::mem::MaybeUninit<T>]) {
     }
 }
 
-/// An empty vector with room for `capacity` values whose pages are mapped already (see
-/// [`prefault`]): for the megabytes of samples and states a job writes once, front to back.
+/// An empty vector with room for `capacity` values whose pages are mapped already, in one
+/// `madvise(MADV_POPULATE_WRITE)` unless they were mapped before: for the megabytes of
+/// samples and states a job writes once, front to back.
 pub fn prefaulted<T>(capacity: usize) -> Vec<T> {
     let mut v = Vec::with_capacity(capacity);
     prefault(v.spare_capacity_mut());

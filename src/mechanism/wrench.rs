@@ -339,12 +339,12 @@ struct MechanismBodies<'a> {
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 fn fill(
     data: &mut [MaybeUninit<f64>],
+    bases: usize,
     samples: usize,
     profile: &SpeedProfile,
     sample_rate: f64,
     bodies: &MechanismBodies,
 ) {
-    let bases = data.len() / (6 * samples.max(1));
     let mut kin = BlockKinematics::new(bodies.linkage);
     let mut crank = BlockCrank::new();
     // Per basis, whether the current block's samples of its series are written yet.
@@ -461,6 +461,7 @@ impl Decomposition {
         };
         fill(
             &mut data.spare_capacity_mut()[..len],
+            bases,
             samples,
             profile,
             sample_rate,
