@@ -565,17 +565,18 @@ async fn running_jobs_share_a_memory_budget_and_give_memory_back() {
     })
     .await;
     let before = resident_mb();
-    let ids = [
-        s.submit(&big_memory_job()).await,
-        s.submit(&big_memory_job()).await,
-    ];
+    // Four, so the hand-over from one to the next happens three times.
+    let mut ids = Vec::new();
+    for _ in 0..4 {
+        ids.push(s.submit(&big_memory_job()).await);
+    }
     let mut most_running = 0;
     let deadline = Instant::now() + Duration::from_secs(120);
     loop {
         let running = s.list_all("&status=running").await.len();
         most_running = most_running.max(running);
         let done = s.list_all("&status=succeeded").await.len();
-        if done == 2 {
+        if done == ids.len() {
             break;
         }
         assert!(Instant::now() < deadline, "the jobs did not finish");
@@ -587,7 +588,7 @@ async fn running_jobs_share_a_memory_budget_and_give_memory_back() {
     tokio::time::sleep(Duration::from_secs(1)).await;
     let after = resident_mb();
     println!(
-        "estimate {estimate_mb} MB per job, budget {budget} MB: at most {most_running} running; resident {before:.0} MB before, {after:.0} MB after both"
+        "estimate {estimate_mb} MB per job, budget {budget} MB: at most {most_running} running; resident {before:.0} MB before, {after:.0} MB after all"
     );
     // The guarantee: the two jobs never computed at the same time. A worker learns a job's
     // estimate by claiming it, so a job that does not fit shows `running` for the moment
@@ -609,8 +610,8 @@ async fn running_jobs_share_a_memory_budget_and_give_memory_back() {
     }
     spans.sort();
     assert!(
-        spans[0].1 <= spans[1].0,
-        "the jobs computed at the same time: {spans:?}"
+        spans.windows(2).all(|w| w[0].1 <= w[1].0),
+        "jobs computed at the same time: {spans:?}"
     );
     assert!(after < before + estimate_mb as f64, "{before} → {after}");
     // A job that could never fit is refused at submit.

@@ -210,6 +210,10 @@ impl Runtime {
         let mut shutdown = self.shutdown.subscribe();
         let mut storing: Option<tokio::task::JoinHandle<()>> = None;
         while !self.is_shutting_down() {
+            // What the budget leaves before the claim: a job that did not fit then goes
+            // back even if memory is freed before its estimate is known, so a started_at
+            // (stamped by the claim) never predates the memory its run holds.
+            let free_at_claim = self.memory.available_permits();
             match self
                 .store
                 .claim_within(
@@ -221,7 +225,8 @@ impl Runtime {
             {
                 Ok(Some(claim)) => {
                     let span = tracing::info_span!("job", id = %claim.id, attempt = claim.attempt, worker = %name);
-                    let Some(next) = self.run_claim(claim).instrument(span).await else {
+                    let Some(next) = self.run_claim(claim, free_at_claim).instrument(span).await
+                    else {
                         // It did not fit the memory left: wait until a job frees some.
                         tokio::select! {
                             _ = self.memory_freed.notified() => {}
@@ -259,11 +264,13 @@ impl Runtime {
 
     /// Runs one claimed job. A successful result is stored by the returned task, which
     /// the caller awaits before it stores the next; every other outcome is recorded here.
-    /// None: the job's memory estimate did not fit what the running jobs leave of the
-    /// budget, and it went back to the queue without costing an attempt.
+    /// None: the job's memory estimate did not fit what the running jobs left of the
+    /// budget when it was claimed (`free_at_claim`, MB) or leave now, and it went back to
+    /// the queue without costing an attempt.
     async fn run_claim(
         self: &Arc<Self>,
         claim: Claim,
+        free_at_claim: usize,
     ) -> Option<Option<tokio::task::JoinHandle<()>>> {
         let (id, attempt) = (claim.id.clone(), claim.attempt);
         let job = match crate::kinds::load(&claim.document, &self.config.limits) {
@@ -281,7 +288,10 @@ impl Runtime {
             .memory_bytes
             .div_ceil(1 << 20)
             .clamp(1, u64::from(self.memory_mb)) as u32;
-        let Ok(permit) = self.memory.clone().try_acquire_many_owned(need) else {
+        let permit = (need as usize <= free_at_claim)
+            .then(|| self.memory.clone().try_acquire_many_owned(need).ok())
+            .flatten();
+        let Some(permit) = permit else {
             tracing::info!(
                 memory_mb = need,
                 "the job does not fit the memory budget now; back to the queue"
