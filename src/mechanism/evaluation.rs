@@ -2,38 +2,47 @@
 //! RMS forms when an objective needs them. Every later question (RMS tables,
 //! objectives, traces) reads from here.
 
+use super::cache::{self, Computed};
 use super::{Decomposition, RmsForms, RmsValues};
 use crate::domain::{Job, PerProfile, SpeedProfile};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 #[derive(Debug, Clone)]
 pub struct ProfileEvaluation {
     pub profile: SpeedProfile,
-    pub decomposition: Decomposition,
+    /// Shared with the other jobs of this process on the same engine and profile while
+    /// the evaluation cache keeps it (see [`cache`]).
+    pub decomposition: Arc<Decomposition>,
     /// The QR forms, built on first use: only a profile that is optimised over needs
     /// them, a table at a few masses is cheaper summed directly.
-    forms: OnceLock<RmsForms>,
+    computed: Arc<Computed>,
+    /// Whether this job asked for the forms. [`ProfileEvaluation::rms`] reads them only
+    /// then: an earlier job on the same engine may have built them, and a table must not
+    /// depend on which jobs ran before (the two ways agree to rounding, not bit for bit).
+    forms_used: OnceLock<()>,
 }
 
 impl ProfileEvaluation {
     pub fn new(job: &Job, profile: SpeedProfile) -> ProfileEvaluation {
-        let decomposition = Decomposition::compute(
-            &job.mechanism,
-            &job.counterweights,
-            &job.block.cog,
-            &profile,
-            job.sample_rate,
+        let (mechanism, counterweights, cog) =
+            (&job.mechanism, &job.counterweights, &job.block.cog);
+        let (decomposition, computed) = cache::get_or_compute(
+            || Decomposition::key(mechanism, counterweights, cog, &profile, job.sample_rate),
+            || Decomposition::compute(mechanism, counterweights, cog, &profile, job.sample_rate),
         );
         ProfileEvaluation {
             profile,
             decomposition,
-            forms: OnceLock::new(),
+            computed,
+            forms_used: OnceLock::new(),
         }
     }
 
     /// The RMS forms of the decomposition, for objectives evaluated many times.
     pub fn forms(&self) -> &RmsForms {
-        self.forms
+        self.forms_used.get_or_init(|| ());
+        self.computed
+            .forms
             .get_or_init(|| RmsForms::new(&self.decomposition))
     }
 
@@ -45,9 +54,9 @@ impl ProfileEvaluation {
     /// RMS table at masses μ: from the QR forms in O(J²) when an objective has built
     /// them, else summed over the samples (the two agree to rounding).
     pub fn rms(&self, masses: &[f64]) -> RmsValues {
-        match self.forms.get() {
-            Some(forms) => forms.table(masses),
-            None => self.decomposition.rms(masses),
+        match (self.forms_used.get(), self.computed.forms.get()) {
+            (Some(()), Some(forms)) => forms.table(masses),
+            _ => self.decomposition.rms(masses),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Kinematics of the two crank-rockers and the shaking wrench they put on the block.
 
 pub mod bodies;
+pub mod cache;
 pub mod coordinates;
 pub mod evaluation;
 pub mod fourbar;

@@ -479,6 +479,31 @@ impl Decomposition {
         }
     }
 
+    /// What [`Decomposition::compute`] reads of its inputs, as text that differs whenever
+    /// they differ: the whole mechanism, each counterweight's mechanism, link, body-frame
+    /// position and whether its placement is free (not its name, mass or mass bounds),
+    /// the centre of gravity, the profile and the sample rate. `{:?}` prints every field
+    /// of the derived `Debug` impls, and each `f64` as the shortest text that reads back
+    /// to it, so two inputs share a key only when `compute` would read the same numbers.
+    pub fn key(
+        mechanism: &Mechanism,
+        counterweights: &[Counterweight],
+        cog: &Vector3<f64>,
+        profile: &SpeedProfile,
+        sample_rate: f64,
+    ) -> String {
+        let geometry: Vec<_> = counterweights
+            .iter()
+            .map(|c| (c.mechanism, c.link, c.position, c.placement.is_free()))
+            .collect();
+        format!("{mechanism:?}|{geometry:?}|{cog:?}|{profile:?}|{sample_rate:?}")
+    }
+
+    /// Bytes of the samples.
+    pub fn bytes(&self) -> usize {
+        self.data.len() * std::mem::size_of::<f64>()
+    }
+
     pub fn samples(&self) -> usize {
         self.samples
     }

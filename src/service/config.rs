@@ -53,6 +53,12 @@ pub struct ServeConfig {
     /// never fit is refused at submit.
     #[arg(long, env = "DCR_MEMORY_BUDGET_MB", default_value_t = 4096)]
     pub memory_budget_mb: u64,
+    /// Memory kept for the wrench decompositions of recently used engines (MB; 0: off):
+    /// a job on an engine, profile and sample rate a recent job used skips the
+    /// kinematics and the QR and gives the same result. Held beside the memory budget;
+    /// an engine over a quarter of it is not kept.
+    #[arg(long, env = "DCR_EVALUATION_CACHE_MB", default_value_t = 64)]
+    pub evaluation_cache_mb: u64,
     /// Wall-clock limit per job (s); a job past it fails with a timeout error.
     #[arg(long, env = "DCR_JOB_TIMEOUT_S", default_value_t = 300.0)]
     pub job_timeout_s: f64,
@@ -153,7 +159,13 @@ impl ServeConfig {
                 ));
             }
         }
-        let counts: [(&str, u64, u64, u64); 12] = [
+        let counts: [(&str, u64, u64, u64); 13] = [
+            (
+                "--evaluation-cache-mb",
+                self.evaluation_cache_mb,
+                0,
+                1 << 20,
+            ),
             (
                 "--max-result-bytes",
                 self.max_result_bytes,

@@ -72,6 +72,7 @@ fn redact(url: &str) -> String {
 /// Opens the store, starts the workers and binds the listener (`--bind`, port 0 for any).
 pub async fn start(config: ServeConfig) -> anyhow::Result<Running> {
     config.check().map_err(anyhow::Error::msg)?;
+    crate::mechanism::cache::set_capacity((config.evaluation_cache_mb << 20) as usize);
     let descriptors =
         listen::raise_descriptor_limit(config.max_connections).map_err(anyhow::Error::msg)?;
     let store = open_store(&config.database, config.db_acquire_timeout()).await?;

@@ -99,6 +99,12 @@ impl Metrics {
                 "# HELP dcr_job_duration_seconds Run time of finished jobs.\n# TYPE dcr_job_duration_seconds summary\ndcr_job_duration_seconds_count {count}\ndcr_job_duration_seconds_sum {sum}"
             );
         }
+        let cache = crate::mechanism::cache::usage();
+        let _ = writeln!(
+            out,
+            "# HELP dcr_evaluation_cache_bytes Wrench decompositions kept for reuse (--evaluation-cache-mb).\n# TYPE dcr_evaluation_cache_bytes gauge\ndcr_evaluation_cache_bytes {}\n# HELP dcr_evaluation_cache_entries Engine and profile pairs kept.\n# TYPE dcr_evaluation_cache_entries gauge\ndcr_evaluation_cache_entries {}\n# HELP dcr_evaluation_cache_lookups_total Lookups of a decomposition by a job of this process, by whether it was kept.\n# TYPE dcr_evaluation_cache_lookups_total counter\ndcr_evaluation_cache_lookups_total{{result=\"hit\"}} {}\ndcr_evaluation_cache_lookups_total{{result=\"miss\"}} {}",
+            cache.bytes, cache.entries, cache.hits, cache.misses
+        );
         out.push_str("# HELP dcr_http_requests_total HTTP requests.\n# TYPE dcr_http_requests_total counter\n");
         for ((method, route, status), n) in self.requests.lock().expect("metrics lock").iter() {
             let _ = writeln!(
