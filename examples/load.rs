@@ -1,7 +1,7 @@
 //! Load generator for `dcr serve` on loopback (the service issue's speed figures).
 //!
 //!   cargo run --release --example load -- URL[,URL…] [RATE_PER_S] [DURATION_S] [CONCURRENCY]
-//!       [MAX_POINTS] [SAMPLE_RATE_HZ]
+//!       [MAX_POINTS] [SAMPLE_RATE_HZ] [distinct]
 //!
 //! Several comma-separated URLs (nodes sharing one database) are used round-robin.
 //! Phase 1, unloaded: 30 sequential POST → `GET ?wait_s` → result round trips of the
@@ -11,7 +11,10 @@
 //! `GET /v1/jobs/{id}` of submitted jobs; prints the completion rate and the GET latency
 //! percentiles, the steady-state completion rate (jobs finished between 1 s into the
 //! submission and its end, per second) with the backlog left when submission ended, and
-//! the claim latency (created → started) of the submitted jobs. Requests
+//! the claim latency (created → started) of the submitted jobs. With `distinct`, each job
+//! of phase 2 moves the block's centre of gravity by its own micrometre, so no two share
+//! an engine and none finds its decomposition in the server's evaluation cache (the
+//! arithmetic per job is the same). Requests
 //! are bounded in count and time; it stops by itself.
 
 use serde_json::{Value, json};
@@ -82,6 +85,7 @@ async fn main() {
     // Phase 1: unloaded round trips.
     let max_points: usize = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(500);
     let sample_rate: f64 = args.get(6).and_then(|s| s.parse().ok()).unwrap_or(10_000.0);
+    let distinct = args.get(7).is_some_and(|a| a == "distinct");
     let job = json!({"preset": "paper", "balance": {"mode": "vs", "solver": "nelder_mead"}, "analysis": false, "max_points": max_points, "sample_rate_hz": sample_rate});
     let mut round_trips = Vec::new();
     for _ in 0..30 {
@@ -119,10 +123,17 @@ async fn main() {
         submitters.push(tokio::spawn(async move {
             let mut next = started + interval.mul_f64(c as f64 / concurrency as f64);
             let mut rejected = 0usize;
-            for _ in (c..total).step_by(concurrency) {
+            for n in (c..total).step_by(concurrency) {
                 tokio::time::sleep_until(next.into()).await;
                 next += interval;
-                match submit(&client, &url, &job).await {
+                let body = if distinct {
+                    let mut body = job.clone();
+                    body["engine"] = json!({"cog_mm": [0.0, 0.0, (n + 1) as f64 * 1e-3]});
+                    body
+                } else {
+                    job.clone()
+                };
+                match submit(&client, &url, &body).await {
                     Some(id) => ids.lock().await.push((url.clone(), id)),
                     None => rejected += 1,
                 }

@@ -18,6 +18,9 @@ Usage: scripts/load.sh [options]
   --concurrency C    client tasks submitting (default 16)
   --max-points P     max_points of the submitted job (default 500)
   --sample-rate HZ   sample_rate_hz of the submitted job (default 10000)
+  --distinct         give every sustained-phase job its own engine (the block's centre of
+                     gravity moved by a micrometre each), so none finds its decomposition in
+                     the server's evaluation cache
   -h, --help         this text
 
 The job is the paper preset, VS Nelder-Mead balancing, analyses off. Phase 1 makes 30
@@ -34,6 +37,7 @@ duration=10
 concurrency=16
 max_points=500
 sample_rate=10000
+distinct=
 while [ $# -gt 0 ]; do
     case $1 in
         --url) url=$2; shift 2 ;;
@@ -43,6 +47,7 @@ while [ $# -gt 0 ]; do
         --concurrency) concurrency=$2; shift 2 ;;
         --max-points) max_points=$2; shift 2 ;;
         --sample-rate) sample_rate=$2; shift 2 ;;
+        --distinct) distinct=distinct; shift ;;
         -h | --help) usage; exit 0 ;;
         *) echo "unknown argument: $1" >&2; usage >&2; exit 2 ;;
     esac
@@ -68,5 +73,5 @@ if [ -z "$url" ]; then
 else
     echo "server: $url"
 fi
-echo "load: $rate jobs/s for $duration s from $concurrency clients (max_points $max_points, sample rate $sample_rate Hz)"
-"$target/release/examples/load" "$url" "$rate" "$duration" "$concurrency" "$max_points" "$sample_rate"
+echo "load: $rate jobs/s for $duration s from $concurrency clients (max_points $max_points, sample rate $sample_rate Hz${distinct:+, a distinct engine per job})"
+"$target/release/examples/load" "$url" "$rate" "$duration" "$concurrency" "$max_points" "$sample_rate" $distinct

@@ -62,6 +62,11 @@ pub struct SqliteStore {
     pool: SqlitePool,
     /// `synchronous=NORMAL`: the workers' own state changes (see the module's notes).
     worker: SqlitePool,
+    /// Held by every statement that writes, for its turn at SQLite's one write lock: the
+    /// statements queue here, in order, instead of colliding on the lock and retrying
+    /// from SQLite's busy handler, which sleeps 1, 2, 5, 10 … ms between tries whether or
+    /// not the lock was freed meanwhile.
+    writes: tokio::sync::Mutex<()>,
 }
 
 impl SqliteStore {
@@ -92,12 +97,17 @@ impl SqliteStore {
             return Ok(SqliteStore {
                 worker: pool.clone(),
                 pool,
+                writes: Default::default(),
             });
         }
         let pool = pool_of(8, options.clone()).await?;
         sqlx::migrate!("migrations/sqlite").run(&pool).await?;
         let worker = pool_of(4, options.synchronous(SqliteSynchronous::Normal)).await?;
-        Ok(SqliteStore { pool, worker })
+        Ok(SqliteStore {
+            pool,
+            worker,
+            writes: Default::default(),
+        })
     }
 
     /// running → `status` (failed or cancelled), fenced on the attempt.
@@ -109,6 +119,7 @@ impl SqliteStore {
         error: Option<&JobError>,
     ) -> StoreResult<bool> {
         let now = now_ms();
+        let _turn = self.writes.lock().await;
         let done = sqlx::query(
             "UPDATE jobs SET status = ?1, error = COALESCE(?2, error), finished_at = ?3, updated_at = ?3,
                     lease_owner = NULL, lease_expires_at = NULL
@@ -145,6 +156,7 @@ impl JobStore for SqliteStore {
         let now = now_ms();
         // One statement, so the queue-depth check and the insert are atomic under
         // SQLite's write lock.
+        let turn = self.writes.lock().await;
         let inserted = sqlx::query_as::<_, JobRow>(concat!(
             "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
              SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7, ?9
@@ -164,6 +176,7 @@ impl JobStore for SqliteStore {
         .bind(&job.name)
         .fetch_optional(&self.pool)
         .await?;
+        drop(turn);
         if let Some(row) = inserted {
             return Ok(Inserted::Created(row.into_record()?));
         }
@@ -264,6 +277,7 @@ impl JobStore for SqliteStore {
     ) -> StoreResult<Option<Claim>> {
         let now = now_ms();
         // One statement: the per-tenant count and the claim are atomic under the write lock.
+        let _turn = self.writes.lock().await;
         let row = sqlx::query_as::<_, ClaimRow>(
             "UPDATE jobs SET status = 'running', attempt = attempt + 1, lease_owner = ?1,
                     lease_expires_at = ?2, started_at = COALESCE(started_at, ?3), updated_at = ?3
@@ -285,6 +299,7 @@ impl JobStore for SqliteStore {
 
     async fn heartbeat(&self, id: &str, attempt: i64, lease_ms: i64) -> StoreResult<Heartbeat> {
         let now = now_ms();
+        let _turn = self.writes.lock().await;
         let row = sqlx::query(
             "UPDATE jobs SET lease_expires_at = ?1 WHERE id = ?2 AND attempt = ?3 AND status = 'running'
              RETURNING cancel_requested",
@@ -302,6 +317,7 @@ impl JobStore for SqliteStore {
     }
 
     async fn progress(&self, id: &str, attempt: i64, progress: &JobProgress) -> StoreResult<bool> {
+        let _turn = self.writes.lock().await;
         let done = sqlx::query(
             "UPDATE jobs SET progress = ?1, updated_at = ?2 WHERE id = ?3 AND attempt = ?4 AND status = 'running'",
         )
@@ -326,6 +342,7 @@ impl JobStore for SqliteStore {
             .await
             .map_err(|e| StoreError::Corrupt(format!("compressing the result: {e}")))??;
         // One statement: the state change and the result commit together or not at all.
+        let _turn = self.writes.lock().await;
         let done = sqlx::query(
             "UPDATE jobs SET status = 'succeeded', progress = ?1, result = ?2, finished_at = ?3,
                     updated_at = ?3, lease_owner = NULL, lease_expires_at = NULL
@@ -350,6 +367,7 @@ impl JobStore for SqliteStore {
     }
 
     async fn release(&self, id: &str, attempt: i64, how: Release) -> StoreResult<bool> {
+        let _turn = self.writes.lock().await;
         let done = sqlx::query(
             "UPDATE jobs SET status = 'queued', attempt = attempt + ?4, lease_owner = NULL, lease_expires_at = NULL,
                     started_at = CASE WHEN attempt + ?4 = 0 THEN NULL ELSE started_at END, updated_at = ?1
@@ -366,6 +384,7 @@ impl JobStore for SqliteStore {
 
     async fn cancel(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
         let now = now_ms();
+        let turn = self.writes.lock().await;
         sqlx::query(
             "UPDATE jobs SET
                  status = CASE WHEN status = 'queued' THEN 'cancelled' ELSE status END,
@@ -379,11 +398,13 @@ impl JobStore for SqliteStore {
         .bind(tenant)
         .execute(&self.pool)
         .await?;
+        drop(turn);
         self.fetch(tenant, id).await
     }
 
     async fn rescue_expired(&self, max_attempts: i64) -> StoreResult<u64> {
         let now = now_ms();
+        let _turn = self.writes.lock().await;
         let failed = sqlx::query(
             "UPDATE jobs SET status = 'failed', error = ?1, finished_at = ?2, updated_at = ?2,
                     lease_owner = NULL, lease_expires_at = NULL
@@ -421,6 +442,7 @@ impl JobStore for SqliteStore {
     }
 
     async fn prune(&self, finished_before_ms: i64, batch: i64) -> StoreResult<u64> {
+        let _turn = self.writes.lock().await;
         let done = sqlx::query(
             "DELETE FROM jobs WHERE id IN (
                  SELECT id FROM jobs WHERE finished_at < ?1
