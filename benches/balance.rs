@@ -38,6 +38,18 @@ fn end_to_end(c: &mut Criterion) {
             })
         });
     }
+    // The same Nelder–Mead job as `dcr serve` runs it for an engine a recent job used:
+    // the decomposition and its QR forms come from the evaluation cache.
+    let text = r#"{"preset": "paper", "analysis": false, "balance": {"mode": "vs"}}"#;
+    dcr::mechanism::cache::set_capacity(64 << 20);
+    c.bench_function("balance_job_vs_nelder_mead_engine_cached", |b| {
+        b.iter(|| {
+            let job = accept_text(black_box(text), &Limits::default()).unwrap();
+            let doc = job.run(&Control::default()).unwrap();
+            black_box(serde_json::to_string(&doc).unwrap())
+        })
+    });
+    dcr::mechanism::cache::set_capacity(0);
 }
 
 fn ablation(c: &mut Criterion) {

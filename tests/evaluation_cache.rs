@@ -33,7 +33,8 @@ fn same(a: &str, b: &str) -> bool {
     support::strip_elapsed(a).0 == support::strip_elapsed(b).0
 }
 
-/// The golden set's documents, and one trade-off and one mount design on the preset.
+/// The golden set's documents, and a placement balance, a trade-off and a mount design on
+/// the preset.
 fn documents() -> Vec<(String, Value)> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/jobs");
     let mut docs: Vec<(String, Value)> = std::fs::read_dir(dir)
@@ -52,6 +53,16 @@ fn documents() -> Vec<(String, Value)> {
         "tradeoff".into(),
         json!({"preset": "paper", "kind": "tradeoff", "analysis": false, "tradeoff": {"points": 5}}),
     ));
+    // Radius and angle as design variables: the decomposition has the placement columns.
+    let mut placement: Value =
+        serde_json::from_str(dcr::input::presets::preset("paper").expect("the preset")).unwrap();
+    placement["analysis"] = json!(false);
+    let cw = &mut placement["counterweights"][0];
+    cw["radius_min_mm"] = json!(50.0);
+    cw["radius_max_mm"] = json!(140.0);
+    cw["angle_min_deg"] = json!(90.0);
+    cw["angle_max_deg"] = json!(270.0);
+    docs.push(("placement".into(), placement));
     let ties: Vec<Value> = (1..4)
         .map(|m| json!({"pointer": format!("/engine/mounts/{m}/stiffness_n_per_mm/1"), "scale": 1.0}))
         .collect();

@@ -762,9 +762,21 @@ impl Deref for Server {
     }
 }
 
+/// A loopback port free now and never handed out before by this process: a port is free
+/// again once the probe closes it, so two servers started one after the other could get
+/// the same one, the second fail to bind it, and its `/healthz` be answered by the first
+/// (the cluster test once counted one node twice that way).
 pub fn free_port() -> u16 {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("binding a free port");
-    l.local_addr().expect("local addr").port()
+    static GIVEN: std::sync::Mutex<Vec<u16>> = std::sync::Mutex::new(Vec::new());
+    let mut given = GIVEN.lock().unwrap_or_else(|e| e.into_inner());
+    loop {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").expect("binding a free port");
+        let port = l.local_addr().expect("local addr").port();
+        if !given.contains(&port) {
+            given.push(port);
+            return port;
+        }
+    }
 }
 
 impl Server {
@@ -819,8 +831,11 @@ impl Server {
             if let Some(status) = self.child.try_wait().expect("polling the child") {
                 panic!("dcr serve exited with {status}:\n{}", self.log_tail());
             }
+            // Answered, and by this child: its log names the address it serves.
             if let Ok(r) = http.get("/healthz").await
                 && r.status == 200
+                && std::fs::read_to_string(&self.log)
+                    .is_ok_and(|log| log.contains(&self.http.addr.to_string()))
             {
                 assert_eq!(r.json()["status"], "ok");
                 return;
