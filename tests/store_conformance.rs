@@ -617,3 +617,38 @@ async fn documents_are_kept_per_tenant(backend: &Backend) {
         Some("{\"doc\": \"d\"}")
     );
 }
+
+/// SQLite: submissions that arrive while one commits share its successor's transaction and
+/// fsync (a group commit), and every one of them is stored and answered as created.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sqlite_submissions_share_group_commits() {
+    let dir = TempDir::new("group-commit");
+    let store = Arc::new(SqliteStore::connect(&dir.database_url()).await.unwrap());
+    let n = 64;
+    let tasks: Vec<_> = (0..n)
+        .map(|i| {
+            let store = store.clone();
+            tokio::spawn(async move { store.insert(new_job(&format!("g{i}"), "t"), 1000).await })
+        })
+        .collect();
+    for t in tasks {
+        match t.await.unwrap().unwrap() {
+            Inserted::Created(r) => assert_eq!(r.status, Status::Queued),
+            other => panic!("not created: {other:?}"),
+        }
+    }
+    let commits = store.submit_commits();
+    assert!(
+        (1..n as u64).contains(&commits),
+        "{n} concurrent submissions took {commits} commits"
+    );
+    // Stored: a store opened afresh on the file sees every one.
+    drop(store);
+    let reopened = SqliteStore::connect(&dir.database_url()).await.unwrap();
+    for i in 0..n {
+        let id = format!("g{i}");
+        assert!(reopened.get("t", &id).await.unwrap().is_some(), "{id}");
+    }
+    // The queue-depth check inside a group commit sees the submissions before it:
+    // `concurrent_inserts_respect_the_queue_depth` above.
+}
