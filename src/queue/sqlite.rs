@@ -11,7 +11,12 @@
 //!   Every FULL commit fsyncs the WAL up to itself, the NORMAL frames before it included.
 //!
 //! An fsync costs about 0.3 ms of this machine's disk and a job made three of them; it
-//! now makes one.
+//! now makes at most one: submissions that arrive while one commits share the next
+//! transaction and its fsync (a group commit, [`SqliteStore::insert`]).
+//!
+//! Every writing statement first takes its turn at an in-process lock, so statements
+//! queue in order instead of colliding on SQLite's write lock and retrying from its busy
+//! handler.
 
 use super::model::*;
 use super::row::{
