@@ -126,14 +126,16 @@ async fn main() {
             for n in (c..total).step_by(concurrency) {
                 tokio::time::sleep_until(next.into()).await;
                 next += interval;
+                let own;
                 let body = if distinct {
-                    let mut body = job.clone();
-                    body["engine"] = json!({"cog_mm": [0.0, 0.0, (n + 1) as f64 * 1e-3]});
-                    body
+                    let mut b = job.clone();
+                    b["engine"] = json!({"cog_mm": [0.0, 0.0, (n + 1) as f64 * 1e-3]});
+                    own = b;
+                    &own
                 } else {
-                    job.clone()
+                    &job
                 };
-                match submit(&client, &url, &body).await {
+                match submit(&client, &url, body).await {
                     Some(id) => ids.lock().await.push((url.clone(), id)),
                     None => rejected += 1,
                 }

@@ -108,11 +108,12 @@ fn a_hit_gives_the_same_document_as_a_fresh_computation() {
     cache::set_capacity(0);
 }
 
-fn decomposition(samples: f64) -> Decomposition {
+/// 100 samples of the preset at a constant speed.
+fn decomposition() -> Decomposition {
     let job = support::preset_job(json!({}));
     let profile = SpeedProfile::Constant {
         omega: 100.0,
-        duration: samples / job.sample_rate,
+        duration: 100.0 / job.sample_rate,
     };
     Decomposition::compute(
         &job.mechanism,
@@ -126,7 +127,7 @@ fn decomposition(samples: f64) -> Decomposition {
 #[test]
 fn the_least_recently_used_goes_first_and_a_large_entry_is_not_kept() {
     let _serial = serial();
-    let one = decomposition(100.0).bytes();
+    let one = decomposition().bytes();
     // Room for four entries (a one-byte key each), not five; each is a quarter of it.
     cache::set_capacity(4 * (one + 1) + 1);
     assert_eq!(cache::usage().entries, 0);
@@ -136,7 +137,7 @@ fn the_least_recently_used_goes_first_and_a_large_entry_is_not_kept() {
             || key.to_string(),
             || {
                 built.set(built.get() + 1);
-                decomposition(100.0)
+                decomposition()
             },
         )
     };
@@ -166,15 +167,15 @@ fn the_least_recently_used_goes_first_and_a_large_entry_is_not_kept() {
         2,
         "a lower capacity evicts down to what fits"
     );
-    let (x, _) = cache::get_or_compute(|| "big".into(), || decomposition(100.0));
-    let (y, _) = cache::get_or_compute(|| "big".into(), || decomposition(100.0));
+    let (x, _) = cache::get_or_compute(|| "big".into(), decomposition);
+    let (y, _) = cache::get_or_compute(|| "big".into(), decomposition);
     assert!(!Arc::ptr_eq(&x, &y));
     assert_eq!(cache::usage().entries, 2);
 
     // Off: every call builds, nothing is kept.
     cache::set_capacity(0);
-    let (x, _) = cache::get_or_compute(|| "a".into(), || decomposition(100.0));
-    let (y, _) = cache::get_or_compute(|| "a".into(), || decomposition(100.0));
+    let (x, _) = cache::get_or_compute(|| "a".into(), decomposition);
+    let (y, _) = cache::get_or_compute(|| "a".into(), decomposition);
     assert!(!Arc::ptr_eq(&x, &y));
     assert_eq!(cache::usage().bytes, 0);
 }
@@ -205,6 +206,8 @@ fn key_of(job: &dcr::domain::Job) -> String {
 /// bounds it does not read (a balance run with other bounds reuses the engine).
 #[test]
 fn the_key_follows_what_the_decomposition_reads() {
+    // The last check builds decompositions: not while another test has the cache on.
+    let _serial = serial();
     let base = key_of(&preset_with("/sample_rate_hz", json!(10000)));
     for (pointer, value) in [
         ("/mechanism/crank_mm", json!(141.5)),

@@ -17,16 +17,13 @@ use super::{Decomposition, RmsForms};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
-/// A decomposition and its QR forms, built on first use by whichever job needs them.
-#[derive(Debug, Default)]
-pub struct Computed {
-    pub forms: OnceLock<RmsForms>,
-}
+/// The QR forms of a decomposition, built on first use by whichever job needs them.
+pub type Forms = OnceLock<RmsForms>;
 
 struct Entry {
     key: String,
     decomposition: Arc<Decomposition>,
-    computed: Arc<Computed>,
+    forms: Arc<Forms>,
     bytes: usize,
 }
 
@@ -91,7 +88,7 @@ impl Cache {
 pub fn get_or_compute(
     key: impl FnOnce() -> String,
     compute: impl FnOnce() -> Decomposition,
-) -> (Arc<Decomposition>, Arc<Computed>) {
+) -> (Arc<Decomposition>, Arc<Forms>) {
     if cache().capacity == 0 {
         return (Arc::new(compute()), Arc::default());
     }
@@ -100,7 +97,7 @@ pub fn get_or_compute(
         let mut c = cache();
         if let Some(i) = c.entries.iter().position(|e| e.key == key) {
             let entry = c.entries.remove(i);
-            let found = (entry.decomposition.clone(), entry.computed.clone());
+            let found = (entry.decomposition.clone(), entry.forms.clone());
             c.entries.push(entry);
             HITS.fetch_add(1, Ordering::Relaxed);
             return found;
@@ -110,20 +107,20 @@ pub fn get_or_compute(
     // Built outside the lock: another worker's lookups do not wait for it. Two workers
     // missing on one key both build it; the second keeps the first's entry.
     let decomposition = Arc::new(compute());
-    let computed = Arc::<Computed>::default();
+    let forms = Arc::<Forms>::default();
     let bytes = decomposition.bytes() + key.len();
     let mut c = cache();
     if let Some(entry) = c.entries.iter().find(|e| e.key == key) {
-        return (entry.decomposition.clone(), entry.computed.clone());
+        return (entry.decomposition.clone(), entry.forms.clone());
     }
     if bytes <= c.capacity / 4 {
         c.evict(bytes);
         c.entries.push(Entry {
             key,
             decomposition: decomposition.clone(),
-            computed: computed.clone(),
+            forms: forms.clone(),
             bytes,
         });
     }
-    (decomposition, computed)
+    (decomposition, forms)
 }

@@ -2,7 +2,7 @@
 //! RMS forms when an objective needs them. Every later question (RMS tables,
 //! objectives, traces) reads from here.
 
-use super::cache::{self, Computed};
+use super::cache::{self, Forms};
 use super::{Decomposition, RmsForms, RmsValues};
 use crate::domain::{Job, PerProfile, SpeedProfile};
 use std::sync::{Arc, OnceLock};
@@ -15,7 +15,7 @@ pub struct ProfileEvaluation {
     pub decomposition: Arc<Decomposition>,
     /// The QR forms, built on first use: only a profile that is optimised over needs
     /// them, a table at a few masses is cheaper summed directly.
-    computed: Arc<Computed>,
+    forms: Arc<Forms>,
     /// Whether this job asked for the forms. [`ProfileEvaluation::rms`] reads them only
     /// then: an earlier job on the same engine may have built them, and a table must not
     /// depend on which jobs ran before (the two ways agree to rounding, not bit for bit).
@@ -26,14 +26,14 @@ impl ProfileEvaluation {
     pub fn new(job: &Job, profile: SpeedProfile) -> ProfileEvaluation {
         let (mechanism, counterweights, cog) =
             (&job.mechanism, &job.counterweights, &job.block.cog);
-        let (decomposition, computed) = cache::get_or_compute(
+        let (decomposition, forms) = cache::get_or_compute(
             || Decomposition::key(mechanism, counterweights, cog, &profile, job.sample_rate),
             || Decomposition::compute(mechanism, counterweights, cog, &profile, job.sample_rate),
         );
         ProfileEvaluation {
             profile,
             decomposition,
-            computed,
+            forms,
             forms_used: OnceLock::new(),
         }
     }
@@ -41,8 +41,7 @@ impl ProfileEvaluation {
     /// The RMS forms of the decomposition, for objectives evaluated many times.
     pub fn forms(&self) -> &RmsForms {
         self.forms_used.get_or_init(|| ());
-        self.computed
-            .forms
+        self.forms
             .get_or_init(|| RmsForms::new(&self.decomposition))
     }
 
@@ -54,7 +53,7 @@ impl ProfileEvaluation {
     /// RMS table at masses μ: from the QR forms in O(J²) when an objective has built
     /// them, else summed over the samples (the two agree to rounding).
     pub fn rms(&self, masses: &[f64]) -> RmsValues {
-        match (self.forms_used.get(), self.computed.forms.get()) {
+        match (self.forms_used.get(), self.forms.get()) {
             (Some(()), Some(forms)) => forms.table(masses),
             _ => self.decomposition.rms(masses),
         }

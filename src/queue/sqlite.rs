@@ -76,7 +76,7 @@ pub struct SqliteStore {
     /// not the lock was freed meanwhile.
     writes: Arc<tokio::sync::Mutex<()>>,
     /// Submissions waiting for the next group commit (see [`SqliteStore::insert`]).
-    pending: Arc<std::sync::Mutex<Vec<PendingInsert>>>,
+    pending: std::sync::Mutex<Vec<PendingInsert>>,
     /// Group commits of submissions so far, for the metrics and tests.
     submit_commits: Arc<AtomicU64>,
 }
@@ -171,24 +171,22 @@ impl SqliteStore {
         if url.contains(":memory:") {
             let pool = pool_of(1, options).await?;
             sqlx::migrate!("migrations/sqlite").run(&pool).await?;
-            return Ok(SqliteStore {
-                worker: pool.clone(),
-                pool,
-                writes: Default::default(),
-                pending: Default::default(),
-                submit_commits: Default::default(),
-            });
+            return Ok(SqliteStore::with_pools(pool.clone(), pool));
         }
         let pool = pool_of(8, options.clone()).await?;
         sqlx::migrate!("migrations/sqlite").run(&pool).await?;
         let worker = pool_of(4, options.synchronous(SqliteSynchronous::Normal)).await?;
-        Ok(SqliteStore {
+        Ok(SqliteStore::with_pools(pool, worker))
+    }
+
+    fn with_pools(pool: SqlitePool, worker: SqlitePool) -> SqliteStore {
+        SqliteStore {
             pool,
             worker,
             writes: Default::default(),
             pending: Default::default(),
             submit_commits: Default::default(),
-        })
+        }
     }
 
     /// Group commits of submissions so far: fewer than the submissions when they arrive
