@@ -65,12 +65,26 @@ fn block_terms(
     r: &mut [f64],
 ) -> (f64, DVector<f64>, DMatrix<f64>) {
     let j = g.bases - 1;
-    g.residual_into(k, masses, r);
-    let s = (r.iter().map(|x| x * x).sum::<f64>() + eps * eps).sqrt();
-    let m = g.block(k);
-    // Aᵀr and AᵀA straight from the row-major block (A is its columns 1…J).
+    let s = smoothed_norm(g, k, masses, eps, r);
     let mut atr = DVector::zeros(j);
     let mut ata = DMatrix::zeros(j, j);
+    block_products(g, k, r, atr.as_mut_slice(), &mut ata);
+    let grad = &atr / s;
+    let hess = if s > 0.0 {
+        ata / s - (&atr * atr.transpose()) / (s * s * s)
+    } else {
+        DMatrix::zeros(j, j)
+    };
+    (s, grad, hess)
+}
+
+/// Aᵀr and AᵀA of block k at its residual `r`, straight from the row-major block (A is
+/// its columns 1…J), into `atr` and `ata` (overwritten).
+fn block_products(g: &Group, k: usize, r: &[f64], atr: &mut [f64], ata: &mut DMatrix<f64>) {
+    let j = g.bases - 1;
+    let m = g.block(k);
+    atr.fill(0.0);
+    ata.fill(0.0);
     for (i, ri) in r.iter().enumerate() {
         let row = &m[i * g.bases + 1..(i + 1) * g.bases];
         for (c, ac) in row.iter().enumerate() {
@@ -85,13 +99,12 @@ fn block_terms(
             ata[(c, d)] = ata[(d, c)];
         }
     }
-    let grad = &atr / s;
-    let hess = if s > 0.0 {
-        ata / s - (&atr * atr.transpose()) / (s * s * s)
-    } else {
-        DMatrix::zeros(j, j)
-    };
-    (s, grad, hess)
+}
+
+/// s = √(|r|² + ε²) of block k, its residual left in `r`.
+fn smoothed_norm(g: &Group, k: usize, masses: &[f64], eps: f64, r: &mut [f64]) -> f64 {
+    g.residual_into(k, masses, r);
+    (r.iter().map(|x| x * x).sum::<f64>() + eps * eps).sqrt()
 }
 
 fn block_offset(g: &Group, k: usize, r: &[f64]) -> f64 {
@@ -119,14 +132,31 @@ fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
     let w = g.weight;
     match g.aggregate {
         Aggregate::Sum => {
+            // [`block_terms`] summed in place: element for element the same operations
+            // (a sum over every sample of `mean` would otherwise allocate five vectors
+            // and matrices per sample).
+            let mut atr = vec![0.0; j];
+            let mut ata = DMatrix::zeros(j, j);
             for k in 0..g.count() {
-                let (s, grad, hess) = block_terms(g, k, masses, eps, &mut r);
+                let s = smoothed_norm(g, k, masses, eps, &mut r);
+                block_products(g, k, &r, &mut atr, &mut ata);
                 model.value += w * s;
-                model.grad += &grad * w;
-                model.hess += hess * w;
+                let s3 = s * s * s;
+                for c in 0..j {
+                    let grad = atr[c] / s;
+                    model.grad[c] += grad * w;
+                    model.dual_slope[c] += grad * w;
+                    for d in 0..j {
+                        let hess = if s > 0.0 {
+                            ata[(c, d)] / s - atr[c] * atr[d] / s3
+                        } else {
+                            0.0
+                        };
+                        model.hess[(c, d)] += hess * w;
+                    }
+                }
                 // y = w r / s: inside the ball |y| ≤ w.
                 model.dual_offset += w * block_offset(g, k, &r) / s.max(f64::MIN_POSITIVE);
-                model.dual_slope += grad * w;
             }
         }
         Aggregate::Max => {
@@ -162,6 +192,43 @@ fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
         }
     }
     model
+}
+
+/// The smoothed value of one group alone: [`group_model`]'s `value`, the same operations
+/// in the same order (so the same number), without the gradient, Hessian and dual parts
+/// a line search's trial points do not need.
+fn group_value(g: &Group, masses: &[f64], eps: f64, tau: f64, r: &mut [f64]) -> f64 {
+    if g.weight == 0.0 {
+        return 0.0;
+    }
+    let w = g.weight;
+    match g.aggregate {
+        Aggregate::Sum => {
+            let mut value = 0.0;
+            for k in 0..g.count() {
+                value += w * smoothed_norm(g, k, masses, eps, r);
+            }
+            value
+        }
+        Aggregate::Max => {
+            let norms: Vec<f64> = (0..g.count())
+                .map(|k| smoothed_norm(g, k, masses, eps, r))
+                .collect();
+            let top = norms.iter().copied().fold(f64::MIN, f64::max);
+            let total: f64 = norms.iter().map(|s| ((s - top) / tau).exp()).sum();
+            w * (top + tau * total.ln())
+        }
+    }
+}
+
+/// [`model`]'s `value` alone (see [`group_value`]).
+fn model_value(obj: &Objective, masses: &[f64], eps: &[f64; 2], tau: &[f64; 2]) -> f64 {
+    let mut value = 0.0;
+    for (i, g) in obj.groups.iter().enumerate() {
+        let mut r = vec![0.0; g.dim];
+        value += group_value(g, masses, eps[i], tau[i], &mut r);
+    }
+    value
 }
 
 struct Model {
@@ -259,7 +326,7 @@ fn projected_newton(
             }
             bounds.project(&mut trial);
             let decrease: f64 = (0..j).map(|i| m.grad[i] * (trial[i] - x[i])).sum();
-            let value = model(obj, bounds, &trial, eps, tau).value;
+            let value = model_value(obj, &trial, eps, tau);
             if value <= m.value + 1e-4 * decrease || value <= m.value && decrease.abs() < 1e-30 {
                 accepted = Some(trial);
                 break;
@@ -487,5 +554,127 @@ fn kink_dual_bound(obj: &Objective, bounds: &Bounds, x: &[f64]) -> f64 {
                     .sum::<f64>()
         }
         _ => f64::MIN,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::Metric;
+
+    /// Blocks of a deterministic pseudo-random sequence in [−1, 1).
+    fn group(aggregate: Aggregate, dim: usize, count: usize, weight: f64, seed: u64) -> Group {
+        let bases = 5;
+        let mut state = seed;
+        let blocks = (0..dim * bases * count)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+            })
+            .collect();
+        Group {
+            weight,
+            aggregate,
+            dim,
+            bases,
+            blocks,
+        }
+    }
+
+    fn objective(metric: Metric, force: Group, moment: Group) -> Objective {
+        Objective {
+            metric,
+            groups: [force, moment],
+            references: [1.0, 1.0],
+        }
+    }
+
+    /// The objectives of each metric's shape: `rms` one tall block per group, `mean`
+    /// many small summed blocks, `peak` many small blocks under a max; and a group of
+    /// weight 0.
+    fn objectives() -> Vec<Objective> {
+        vec![
+            objective(
+                Metric::Rms,
+                group(Aggregate::Sum, 15, 1, 1.0, 1),
+                group(Aggregate::Sum, 15, 1, 0.7, 2),
+            ),
+            objective(
+                Metric::Mean,
+                group(Aggregate::Sum, 3, 200, 0.01, 3),
+                group(Aggregate::Sum, 3, 200, 0.0, 4),
+            ),
+            objective(
+                Metric::Peak,
+                group(Aggregate::Max, 3, 50, 1.0, 5),
+                group(Aggregate::Max, 3, 50, 2.5, 6),
+            ),
+        ]
+    }
+
+    fn bounds() -> Bounds {
+        Bounds {
+            lower: vec![-1.0; 4],
+            upper: vec![1.0; 4],
+        }
+    }
+
+    const POINTS: [[f64; 4]; 3] = [[0.0; 4], [0.3, -0.2, 0.9, -1.0], [1e-3, 0.5, -0.25, 0.75]];
+
+    #[test]
+    fn the_line_search_value_is_the_models_value_bit_for_bit() {
+        for obj in objectives() {
+            for x in POINTS {
+                for smoothing in [0.0f64, 1e-14, 1e-6, 0.1] {
+                    let (eps, tau) = ([smoothing; 2], [smoothing.max(1e-3); 2]);
+                    let full = model(&obj, &bounds(), &x, &eps, &tau).value;
+                    let alone = model_value(&obj, &x, &eps, &tau);
+                    assert_eq!(
+                        alone.to_bits(),
+                        full.to_bits(),
+                        "{:?} at {x:?}, ε {smoothing}: {alone} against {full}",
+                        obj.metric
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_summed_group_is_its_blocks_terms_summed_bit_for_bit() {
+        for obj in objectives() {
+            for g in obj.groups.iter().filter(|g| g.aggregate == Aggregate::Sum) {
+                for x in POINTS {
+                    for eps in [1e-14, 1e-6, 0.1] {
+                        let m = group_model(g, &x, eps, 1.0);
+                        // What the sum was before it was done in place: each block's
+                        // terms as vectors and matrices, then added.
+                        let (w, j) = (g.weight, g.bases - 1);
+                        let (mut value, mut offset) = (0.0, 0.0);
+                        let (mut grad, mut slope) = (DVector::zeros(j), DVector::zeros(j));
+                        let mut hess = DMatrix::zeros(j, j);
+                        let mut r = vec![0.0; g.dim];
+                        if w != 0.0 {
+                            for k in 0..g.count() {
+                                let (s, gk, hk) = block_terms(g, k, &x, eps, &mut r);
+                                value += w * s;
+                                grad += &gk * w;
+                                hess += hk * w;
+                                offset += w * block_offset(g, k, &r) / s.max(f64::MIN_POSITIVE);
+                                slope += gk * w;
+                            }
+                        }
+                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(m.value.to_bits(), value.to_bits());
+                        assert_eq!(m.dual_offset.to_bits(), offset.to_bits());
+                        assert_eq!(bits(m.grad.as_slice()), bits(grad.as_slice()));
+                        assert_eq!(bits(m.dual_slope.as_slice()), bits(slope.as_slice()));
+                        assert_eq!(bits(m.hess.as_slice()), bits(hess.as_slice()));
+                    }
+                }
+            }
+        }
     }
 }
