@@ -160,28 +160,46 @@ fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
             }
         }
         Aggregate::Max => {
-            let terms: Vec<_> = (0..g.count())
+            // [`block_terms`] weighted in place, element for element the same operations:
+            // the norms and dual offsets first (the soft-max weights need them all), then
+            // each block's gradient and Hessian again from its residual.
+            let (norms, offsets): (Vec<f64>, Vec<f64>) = (0..g.count())
                 .map(|k| {
-                    let t = block_terms(g, k, masses, eps, &mut r);
-                    let off = block_offset(g, k, &r) / t.0.max(f64::MIN_POSITIVE);
-                    (t, off)
+                    let s = smoothed_norm(g, k, masses, eps, &mut r);
+                    (s, block_offset(g, k, &r) / s.max(f64::MIN_POSITIVE))
                 })
-                .collect();
-            let top = terms
-                .iter()
-                .map(|((s, _, _), _)| *s)
-                .fold(f64::MIN, f64::max);
-            let weights: Vec<f64> = terms
-                .iter()
-                .map(|((s, _, _), _)| ((s - top) / tau).exp())
-                .collect();
+                .unzip();
+            let top = norms.iter().copied().fold(f64::MIN, f64::max);
+            let weights: Vec<f64> = norms.iter().map(|s| ((s - top) / tau).exp()).collect();
             let total: f64 = weights.iter().sum();
             let mut mean_grad = DVector::zeros(j);
-            for (((_, grad, hess), off), p) in terms.iter().zip(&weights) {
-                let p = p / total;
-                mean_grad += grad * p;
-                model.hess += hess * (w * p);
-                model.hess += (grad * grad.transpose()) * (w * p / tau);
+            let mut atr = vec![0.0; j];
+            let mut grad = vec![0.0; j];
+            let mut ata = DMatrix::zeros(j, j);
+            for (k, ((&s, off), weight)) in norms.iter().zip(&offsets).zip(&weights).enumerate() {
+                g.residual_into(k, masses, &mut r);
+                block_products(g, k, &r, &mut atr, &mut ata);
+                let p = weight / total;
+                let s3 = s * s * s;
+                for c in 0..j {
+                    grad[c] = atr[c] / s;
+                    mean_grad[c] += grad[c] * p;
+                }
+                for c in 0..j {
+                    for d in 0..j {
+                        let hess = if s > 0.0 {
+                            ata[(c, d)] / s - atr[c] * atr[d] / s3
+                        } else {
+                            0.0
+                        };
+                        model.hess[(c, d)] += hess * (w * p);
+                    }
+                }
+                for c in 0..j {
+                    for d in 0..j {
+                        model.hess[(c, d)] += grad[c] * grad[d] * (w * p / tau);
+                    }
+                }
                 // y_k = w π_k r_k / s_k: Σ_k |y_k| ≤ w.
                 model.dual_offset += w * p * off;
             }
@@ -642,6 +660,61 @@ mod tests {
         }
     }
 
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn a_soft_max_group_is_its_blocks_terms_weighted_bit_for_bit() {
+        for obj in objectives() {
+            for g in obj.groups.iter().filter(|g| g.aggregate == Aggregate::Max) {
+                for x in POINTS {
+                    for (eps, tau) in [(1e-14, 1e-3), (1e-6, 0.05), (0.1, 1.0)] {
+                        let m = group_model(g, &x, eps, tau);
+                        // The soft-max as it was before it was done in place.
+                        let (w, j) = (g.weight, g.bases - 1);
+                        let mut r = vec![0.0; g.dim];
+                        let terms: Vec<_> = (0..g.count())
+                            .map(|k| {
+                                let t = block_terms(g, k, &x, eps, &mut r);
+                                let off = block_offset(g, k, &r) / t.0.max(f64::MIN_POSITIVE);
+                                (t, off)
+                            })
+                            .collect();
+                        let top = terms
+                            .iter()
+                            .map(|((s, _, _), _)| *s)
+                            .fold(f64::MIN, f64::max);
+                        let weights: Vec<f64> = terms
+                            .iter()
+                            .map(|((s, _, _), _)| ((s - top) / tau).exp())
+                            .collect();
+                        let total: f64 = weights.iter().sum();
+                        let mut mean_grad = DVector::zeros(j);
+                        let (mut hess, mut offset) = (DMatrix::zeros(j, j), 0.0);
+                        for (((_, grad, h), off), p) in terms.iter().zip(&weights) {
+                            let p = p / total;
+                            mean_grad += grad * p;
+                            hess += h * (w * p);
+                            hess += (grad * grad.transpose()) * (w * p / tau);
+                            offset += w * p * off;
+                        }
+                        hess -= (&mean_grad * mean_grad.transpose()) * (w / tau);
+                        let value = w * (top + tau * total.ln());
+                        assert_eq!(m.value.to_bits(), value.to_bits());
+                        assert_eq!(m.dual_offset.to_bits(), offset.to_bits());
+                        assert_eq!(bits(m.grad.as_slice()), bits((&mean_grad * w).as_slice()));
+                        assert_eq!(
+                            bits(m.dual_slope.as_slice()),
+                            bits((mean_grad * w).as_slice())
+                        );
+                        assert_eq!(bits(m.hess.as_slice()), bits(hess.as_slice()));
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn a_summed_group_is_its_blocks_terms_summed_bit_for_bit() {
         for obj in objectives() {
@@ -666,7 +739,6 @@ mod tests {
                                 slope += gk * w;
                             }
                         }
-                        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                         assert_eq!(m.value.to_bits(), value.to_bits());
                         assert_eq!(m.dual_offset.to_bits(), offset.to_bits());
                         assert_eq!(bits(m.grad.as_slice()), bits(grad.as_slice()));
