@@ -23,9 +23,11 @@ def main():
     parser.add_argument("--runs", type=int, default=50)
     parser.add_argument("--job")
     parser.add_argument("bins", nargs="+")
-    argv = sys.argv[1:]
-    extra = argv[argv.index("--") + 1 :] if "--" in argv else []
-    args = parser.parse_args(argv[: len(argv) - len(extra) - (1 if extra else 0)])
+    argv, extra = sys.argv[1:], []
+    if "--" in argv:
+        cut = argv.index("--")
+        argv, extra = argv[:cut], argv[cut + 1 :]
+    args = parser.parse_args(argv)
     job = args.job
     if job is None:
         fd, job = tempfile.mkstemp(suffix=".json")

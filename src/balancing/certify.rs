@@ -101,6 +101,25 @@ fn block_products(g: &Group, k: usize, r: &[f64], atr: &mut [f64], ata: &mut DMa
     }
 }
 
+/// Entry (c, d) of a block's Hessian AᵀA/s − (Aᵀr)(Aᵀr)ᵀ/s³ (`s3` = s·s·s), 0 where
+/// s = 0: [`block_terms`]'s matrix, element for element.
+fn hessian_entry(ata: &DMatrix<f64>, atr: &[f64], s: f64, s3: f64, c: usize, d: usize) -> f64 {
+    if s > 0.0 {
+        ata[(c, d)] / s - atr[c] * atr[d] / s3
+    } else {
+        0.0
+    }
+}
+
+/// The soft-max of a `peak` group's norms at temperature τ: the largest norm, the
+/// weights exp((s − top)/τ) and their sum (the value is w·(top + τ·ln sum)).
+fn soft_max(norms: &[f64], tau: f64) -> (f64, Vec<f64>, f64) {
+    let top = norms.iter().copied().fold(f64::MIN, f64::max);
+    let weights: Vec<f64> = norms.iter().map(|s| ((s - top) / tau).exp()).collect();
+    let total = weights.iter().sum();
+    (top, weights, total)
+}
+
 /// s = √(|r|² + ε²) of block k, its residual left in `r`.
 fn smoothed_norm(g: &Group, k: usize, masses: &[f64], eps: f64, r: &mut [f64]) -> f64 {
     g.residual_into(k, masses, r);
@@ -147,12 +166,7 @@ fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
                     model.grad[c] += grad * w;
                     model.dual_slope[c] += grad * w;
                     for d in 0..j {
-                        let hess = if s > 0.0 {
-                            ata[(c, d)] / s - atr[c] * atr[d] / s3
-                        } else {
-                            0.0
-                        };
-                        model.hess[(c, d)] += hess * w;
+                        model.hess[(c, d)] += hessian_entry(&ata, &atr, s, s3, c, d) * w;
                     }
                 }
                 // y = w r / s: inside the ball |y| ≤ w.
@@ -169,9 +183,7 @@ fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
                     (s, block_offset(g, k, &r) / s.max(f64::MIN_POSITIVE))
                 })
                 .unzip();
-            let top = norms.iter().copied().fold(f64::MIN, f64::max);
-            let weights: Vec<f64> = norms.iter().map(|s| ((s - top) / tau).exp()).collect();
-            let total: f64 = weights.iter().sum();
+            let (top, weights, total) = soft_max(&norms, tau);
             let mut mean_grad = DVector::zeros(j);
             let mut atr = vec![0.0; j];
             let mut grad = vec![0.0; j];
@@ -187,12 +199,7 @@ fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
                 }
                 for c in 0..j {
                     for d in 0..j {
-                        let hess = if s > 0.0 {
-                            ata[(c, d)] / s - atr[c] * atr[d] / s3
-                        } else {
-                            0.0
-                        };
-                        model.hess[(c, d)] += hess * (w * p);
+                        model.hess[(c, d)] += hessian_entry(&ata, &atr, s, s3, c, d) * (w * p);
                     }
                 }
                 for c in 0..j {
@@ -232,8 +239,7 @@ fn group_value(g: &Group, masses: &[f64], eps: f64, tau: f64, r: &mut [f64]) -> 
             let norms: Vec<f64> = (0..g.count())
                 .map(|k| smoothed_norm(g, k, masses, eps, r))
                 .collect();
-            let top = norms.iter().copied().fold(f64::MIN, f64::max);
-            let total: f64 = norms.iter().map(|s| ((s - top) / tau).exp()).sum();
+            let (top, _, total) = soft_max(&norms, tau);
             w * (top + tau * total.ln())
         }
     }
