@@ -7,6 +7,7 @@ pub mod evaluation;
 pub mod fourbar;
 pub mod placement;
 pub mod profile;
+pub mod qr;
 pub mod rms;
 pub mod wrench;
 

@@ -41,7 +41,7 @@ impl RmsForms {
             for b in 0..bases {
                 columns.extend_from_slice(d.series(b, c));
             }
-            DMatrix::from_vec(d.samples(), bases, columns).qr().r()
+            super::qr::householder_r(d.samples(), bases, &mut columns)
         });
         RmsForms {
             samples: d.samples(),
