@@ -2,7 +2,8 @@
 # The service's load measurement (issue 5): the load generator `examples/load.rs` against
 # a `dcr serve` this script starts on a free port with a fresh SQLite database (or against
 # $DCR_URL / --url). Prints the unloaded round-trip latency (median, p90), the sustained
-# throughput (jobs/s) and the `GET /v1/jobs/{id}` latency percentiles under that load.
+# throughput (jobs/s) and the `GET /v1/jobs/{id}` latency percentiles under that load, and
+# for a server it started the CPU time that server used meanwhile.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,6 +14,8 @@ Usage: scripts/load.sh [options]
   --url URL          measure a server that is already running (default: $DCR_URL if set,
                      else start target/release/dcr serve on a free loopback port)
   --workers N        worker tasks of the server started here (default 2)
+  --bin PATH         the dcr binary to start (default target/release/dcr), e.g. an older
+                     build to compare with
   --rate R           jobs submitted per second in the sustained phase (default 200)
   --duration S       length of the sustained phase in seconds (default 10)
   --concurrency C    client tasks submitting (default 16)
@@ -38,10 +41,12 @@ concurrency=16
 max_points=500
 sample_rate=10000
 distinct=
+bin=
 while [ $# -gt 0 ]; do
     case $1 in
         --url) url=$2; shift 2 ;;
         --workers) workers=$2; shift 2 ;;
+        --bin) bin=$2; shift 2 ;;
         --rate) rate=$2; shift 2 ;;
         --duration) duration=$2; shift 2 ;;
         --concurrency) concurrency=$2; shift 2 ;;
@@ -59,7 +64,7 @@ cargo build --release --quiet --bin dcr --example load
 if [ -z "$url" ]; then
     dir=$(mktemp -d)
     port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-    "$target/release/dcr" serve --bind "127.0.0.1:$port" --database "sqlite://$dir/dcr.sqlite" \
+    "${bin:-$target/release/dcr}" serve --bind "127.0.0.1:$port" --database "sqlite://$dir/dcr.sqlite" \
         --workers "$workers" >"$dir/serve.log" 2>&1 &
     server=$!
     trap 'kill $server 2>/dev/null || true; wait $server 2>/dev/null || true; rm -rf "$dir"' EXIT
@@ -70,8 +75,15 @@ if [ -z "$url" ]; then
         sleep 0.1
     done
     echo "server: $url, $workers workers, SQLite in $dir"
+    cpu_before=$(awk '{print $14 + $15}' "/proc/$server/stat")
 else
     echo "server: $url"
 fi
 echo "load: $rate jobs/s for $duration s from $concurrency clients (max_points $max_points, sample rate $sample_rate Hz${distinct:+, a distinct engine per job})"
 "$target/release/examples/load" "$url" "$rate" "$duration" "$concurrency" "$max_points" "$sample_rate" $distinct
+if [ -n "${cpu_before:-}" ]; then
+    # utime + stime of the server, in clock ticks, over the measurement.
+    cpu_after=$(awk '{print $14 + $15}' "/proc/$server/stat")
+    awk -v a="$cpu_before" -v b="$cpu_after" -v hz="$(getconf CLK_TCK)" \
+        'BEGIN {printf "server CPU during the measurement: %.2f s (user + system)\n", (b - a) / hz}'
+fi
