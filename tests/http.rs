@@ -535,6 +535,41 @@ async fn shutdown_releases_running_jobs_without_costing_an_attempt() {
     s.shutdown().await;
 }
 
+/// `/metrics` counts the transactions submissions were stored in: one for a lone
+/// submission, and never more than one per submission when they arrive together.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn metrics_count_the_transactions_submissions_took() {
+    let s = app(|_| {}).await;
+    let transactions = |metrics: &str| -> u64 {
+        let line = metrics
+            .lines()
+            .find(|l| l.starts_with("dcr_store_submission_transactions_total "))
+            .unwrap_or_else(|| panic!("no transaction count in {metrics}"));
+        line.rsplit(' ').next().unwrap().parse().unwrap()
+    };
+    let before = transactions(&s.fetch("/metrics").await.text());
+    assert_eq!(before, 0);
+    let body = json!({"preset": "paper", "analysis": false}).to_string();
+    assert_eq!(s.post("/v1/jobs", &body).await.status, 202);
+    let metrics = s.fetch("/metrics").await.text();
+    assert_eq!(transactions(&metrics), 1, "{metrics}");
+    let posts = (0..16).map(|_| s.post("/v1/jobs", &body));
+    let statuses: Vec<u16> = futures_util::future::join_all(posts)
+        .await
+        .iter()
+        .map(|r| r.status)
+        .collect();
+    assert!(statuses.iter().all(|s| *s == 202), "{statuses:?}");
+    let metrics = s.fetch("/metrics").await.text();
+    assert!(
+        metrics.contains("dcr_jobs_submitted_total 17\n"),
+        "{metrics}"
+    );
+    let n = transactions(&metrics);
+    assert!((2..=17).contains(&n), "{n} transactions for 17 submissions");
+    s.shutdown().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn operations_endpoints_and_the_served_openapi() {
     let s = app(|_| {}).await;

@@ -133,4 +133,8 @@ impl JobStore for Bounded {
     fn signals(&self) -> Option<broadcast::Receiver<Signal>> {
         self.inner.signals()
     }
+
+    fn submission_transactions(&self) -> Option<u64> {
+        self.inner.submission_transactions()
+    }
 }

@@ -553,6 +553,10 @@ impl JobStore for SqliteStore {
         .await?;
         Ok(done.rows_affected())
     }
+
+    fn submission_transactions(&self) -> Option<u64> {
+        Some(self.submit_commits())
+    }
 }
 
 #[cfg(test)]

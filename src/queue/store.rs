@@ -154,6 +154,13 @@ pub trait JobStore: Send + Sync + 'static {
     fn signals(&self) -> Option<broadcast::Receiver<Signal>> {
         None
     }
+
+    /// Transactions this process committed submissions in, for a backend that groups them
+    /// (SQLite's group commit: one transaction holds every submission pending when it
+    /// starts); against the submissions accepted, it shows how well they batch.
+    fn submission_transactions(&self) -> Option<u64> {
+        None
+    }
 }
 
 /// A result document as a backend keeps it.

@@ -96,7 +96,10 @@ pub async fn metrics(
         .map(|s| (s.as_str(), counts.of(*s)))
         .collect();
     let durations = *state.runtime.durations.lock().expect("durations lock");
-    let body = state.metrics.render(&by_status, Some(durations));
+    let transactions = state.runtime.store.submission_transactions();
+    let body = state
+        .metrics
+        .render(&by_status, Some(durations), transactions);
     let mut response = (StatusCode::OK, body).into_response();
     response.headers_mut().insert(
         header::CONTENT_TYPE,

@@ -74,7 +74,12 @@ impl Metrics {
         *self.submitted.lock().expect("metrics lock") += 1;
     }
 
-    pub fn render(&self, job_counts: &[(&str, i64)], job_durations: Option<(u64, f64)>) -> String {
+    pub fn render(
+        &self,
+        job_counts: &[(&str, i64)],
+        job_durations: Option<(u64, f64)>,
+        submission_transactions: Option<u64>,
+    ) -> String {
         let mut out = String::new();
         out.push_str("# HELP dcr_jobs Jobs by status.\n# TYPE dcr_jobs gauge\n");
         for (status, n) in job_counts {
@@ -93,6 +98,12 @@ impl Metrics {
             "# HELP dcr_jobs_submitted_total Jobs accepted by this node.\n# TYPE dcr_jobs_submitted_total counter\ndcr_jobs_submitted_total {}",
             self.submitted.lock().expect("metrics lock")
         );
+        if let Some(n) = submission_transactions {
+            let _ = writeln!(
+                out,
+                "# HELP dcr_store_submission_transactions_total Transactions that stored submissions (SQLite's group commit puts every submission pending when one starts into it).\n# TYPE dcr_store_submission_transactions_total counter\ndcr_store_submission_transactions_total {n}"
+            );
+        }
         if let Some((count, sum)) = job_durations {
             let _ = writeln!(
                 out,
