@@ -598,13 +598,7 @@ mod tests {
                 (state >> 11) as f64 / (1u64 << 52) as f64 - 1.0
             })
             .collect();
-        Group {
-            weight,
-            aggregate,
-            dim,
-            bases,
-            blocks,
-        }
+        Group::new(weight, aggregate, dim, bases, blocks)
     }
 
     fn objective(metric: Metric, force: Group, moment: Group) -> Objective {

@@ -110,9 +110,7 @@ impl Ratios {
         let unbalanced = objective.references;
         for (g, reference) in groups.iter_mut().zip(unbalanced) {
             g.weight = 1.0;
-            for v in &mut g.blocks {
-                *v /= reference;
-            }
+            g.divide_blocks(reference);
         }
         (Ratios { groups, metric }, unbalanced)
     }

@@ -33,10 +33,71 @@ pub struct Group {
     pub aggregate: Aggregate,
     pub dim: usize,
     pub bases: usize,
-    pub blocks: Vec<f64>,
+    blocks: Vec<f64>,
+    /// The blocks again, [`LANES`] at a time side by side, for [`Group::metric`]: for
+    /// each run of `LANES` consecutive blocks, entry e of each (row-major), then entry e+1.
+    /// Only whole runs; empty when the group has fewer blocks than that.
+    lanes: Vec<f64>,
 }
 
+/// Blocks [`Group::metric`] evaluates at once (four f64 lanes of AVX2).
+const LANES: usize = 4;
+
 impl Group {
+    /// A group of `blocks.len() / (dim · bases)` blocks.
+    pub fn new(
+        weight: f64,
+        aggregate: Aggregate,
+        dim: usize,
+        bases: usize,
+        blocks: Vec<f64>,
+    ) -> Group {
+        assert!(
+            dim > 0 && bases > 0 && blocks.len().is_multiple_of(dim * bases),
+            "whole blocks of {dim} × {bases}"
+        );
+        let mut g = Group {
+            weight,
+            aggregate,
+            dim,
+            bases,
+            blocks,
+            lanes: Vec::new(),
+        };
+        g.interleave();
+        g
+    }
+
+    /// Every block's entries divided by `d` (and their interleaved copy with them).
+    pub fn divide_blocks(&mut self, d: f64) {
+        for v in &mut self.blocks {
+            *v /= d;
+        }
+        self.interleave();
+    }
+
+    /// The blocks, row-major, one after the other.
+    pub fn blocks(&self) -> &[f64] {
+        &self.blocks
+    }
+
+    fn interleave(&mut self) {
+        let size = self.dim * self.bases;
+        let runs = self.count() / LANES;
+        // Only where there are runs to gain from: an `rms` group has one block.
+        self.lanes = if runs == 0 {
+            Vec::new()
+        } else {
+            let mut lanes = Vec::with_capacity(runs * LANES * size);
+            for run in self.blocks.chunks_exact(LANES * size).take(runs) {
+                for e in 0..size {
+                    lanes.extend((0..LANES).map(|l| run[l * size + e]));
+                }
+            }
+            lanes
+        };
+    }
+
     pub fn count(&self) -> usize {
         self.blocks.len() / (self.dim * self.bases)
     }
@@ -60,7 +121,30 @@ impl Group {
     }
 
     /// agg_k |M_k μ̃| without the weight: F̄ or T̄ in the group's units.
+    ///
+    /// Runs of [`LANES`] blocks are evaluated side by side (the `mean` and `peak` groups,
+    /// a block per sample), each lane with the operations [`Group::blockwise_metric`]
+    /// applies to one block, and their norms are aggregated one by one in block order:
+    /// the same number bit for bit.
     pub fn metric(&self, masses: &[f64]) -> f64 {
+        if self.lanes.is_empty() {
+            // An `rms` group's one block: no run to dispatch.
+            return self.blockwise_metric(0..self.count(), masses, 0.0);
+        }
+        let side_by_side = self.lanes.len() / (self.dim * self.bases);
+        let acc = lane_metric(
+            self.dim,
+            self.bases,
+            &self.lanes,
+            masses,
+            self.aggregate,
+            0.0,
+        );
+        self.blockwise_metric(side_by_side..self.count(), masses, acc)
+    }
+
+    /// The aggregate of blocks `range` continued from `acc`, one block at a time.
+    fn blockwise_metric(&self, range: std::ops::Range<usize>, masses: &[f64], acc: f64) -> f64 {
         // The solvers call this for every evaluation: no allocation for the usual sizes
         // (an `rms` block has 3(J+1) ≤ 27 rows).
         let mut stack = [0.0; 32];
@@ -71,17 +155,61 @@ impl Group {
             heap.resize(self.dim, 0.0);
             &mut heap
         };
-        let mut acc: f64 = 0.0;
-        for k in 0..self.count() {
+        let mut acc = acc;
+        for k in range {
             self.residual_into(k, masses, r);
             let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
-            acc = match self.aggregate {
-                Aggregate::Sum => acc + norm,
-                Aggregate::Max => acc.max(norm),
-            };
+            acc = aggregate(self.aggregate, acc, norm);
         }
         acc
     }
+}
+
+#[inline(always)]
+fn aggregate(how: Aggregate, acc: f64, norm: f64) -> f64 {
+    match how {
+        Aggregate::Sum => acc + norm,
+        Aggregate::Max => acc.max(norm),
+    }
+}
+
+/// [`Group::blockwise_metric`] over the interleaved runs of [`LANES`] blocks, continued
+/// from `acc`: per lane r_i = M_i0 + Σ_j M_ij μ_j left to right, |r|² = Σ_i r_i² from the
+/// first row, then each lane's norm aggregated in block order. Compiled also for AVX2,
+/// where a run's lanes fill one register; no operation is fused or reordered, so both
+/// builds give the one-block-at-a-time numbers.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn lane_metric(
+    dim: usize,
+    bases: usize,
+    lanes: &[f64],
+    masses: &[f64],
+    how: Aggregate,
+    mut acc: f64,
+) -> f64 {
+    // `residual_into` zips a row's J entries with the masses: the shorter decides.
+    let terms = (bases - 1).min(masses.len());
+    let row_len = bases * LANES;
+    for run in lanes.chunks_exact(dim * row_len) {
+        // 0 + r_0² is r_0² (a square is never −0), as the first step of `sum` gives.
+        let mut squares = [0.0f64; LANES];
+        for row in run.chunks_exact(row_len) {
+            let mut r: [f64; LANES] = std::array::from_fn(|l| row[l]);
+            for (j, &mu) in masses[..terms].iter().enumerate() {
+                let column = &row[(j + 1) * LANES..(j + 2) * LANES];
+                for l in 0..LANES {
+                    r[l] += column[l] * mu;
+                }
+            }
+            for l in 0..LANES {
+                squares[l] += r[l] * r[l];
+            }
+        }
+        for s in squares {
+            acc = aggregate(how, acc, s.sqrt());
+        }
+    }
+    acc
 }
 
 /// The objective over one evaluation profile, ready to evaluate.
@@ -193,13 +321,7 @@ fn build_group(eval: &ProfileEvaluation, metric: Metric, first: usize, scale: f6
                     blocks.extend((0..bases).map(|b| r[(i, b)] * s));
                 }
             }
-            Group {
-                weight: 1.0,
-                aggregate: Aggregate::Sum,
-                dim,
-                bases,
-                blocks,
-            }
+            Group::new(1.0, Aggregate::Sum, dim, bases, blocks)
         }
         Metric::Mean | Metric::Peak => {
             let d = &eval.decomposition;
@@ -214,17 +336,73 @@ fn build_group(eval: &ProfileEvaluation, metric: Metric, first: usize, scale: f6
                     blocks.extend((0..bases).map(|b| d.series(b, c)[k] * s));
                 }
             }
-            Group {
-                weight: 1.0,
-                aggregate: if metric == Metric::Mean {
-                    Aggregate::Sum
-                } else {
-                    Aggregate::Max
-                },
-                dim: 3,
-                bases,
-                blocks,
-            }
+            let aggregate = if metric == Metric::Mean {
+                Aggregate::Sum
+            } else {
+                Aggregate::Max
+            };
+            Group::new(1.0, aggregate, 3, bases, blocks)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn group_strategy() -> impl Strategy<Value = (Group, Vec<f64>)> {
+        // Shapes of `rms` (one block of up to 3(J+1) rows) and of `mean` / `peak` (three
+        // rows a block), with block counts on both sides of whole runs of four; entries
+        // of every sign and size, exact zeros among them.
+        let entry =
+            prop_oneof![6 => -1e3..1e3f64, 1 => -1e-9..1e-9f64, 1 => Just(0.0), 1 => Just(-0.0)];
+        (1usize..8, 1usize..7, 0usize..23, any::<bool>()).prop_flat_map(
+            move |(dim, bases, count, max)| {
+                (
+                    prop::collection::vec(entry.clone(), dim * bases * count),
+                    prop::collection::vec(0.0..12.0f64, bases.saturating_sub(1)..bases + 1),
+                )
+                    .prop_map(move |(blocks, masses)| {
+                        let how = if max { Aggregate::Max } else { Aggregate::Sum };
+                        (Group::new(0.7, how, dim, bases, blocks), masses)
+                    })
+            },
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        /// The side-by-side evaluation is the one-block-at-a-time one, bit for bit, for
+        /// either aggregate, any shape, and masses as many as the blocks' J or one more
+        /// (the zip of a row with the masses stops at the shorter); and so it stays after
+        /// the blocks are divided.
+        #[test]
+        fn metric_is_the_blockwise_metric_bit_for_bit((mut g, masses) in group_strategy()) {
+            let blockwise = g.blockwise_metric(0..g.count(), &masses, 0.0);
+            prop_assert_eq!(g.metric(&masses).to_bits(), blockwise.to_bits());
+            g.divide_blocks(3.7);
+            let blockwise = g.blockwise_metric(0..g.count(), &masses, 0.0);
+            prop_assert_eq!(g.metric(&masses).to_bits(), blockwise.to_bits());
+        }
+    }
+
+    /// A sample-per-block group of the preset's shape goes through the runs of four (the
+    /// case the interleaving is for) and gives the blockwise sum and maximum.
+    #[test]
+    fn a_group_of_many_blocks_is_evaluated_side_by_side() {
+        let (dim, bases, count) = (3, 5, 1_003);
+        let blocks: Vec<f64> = (0..dim * bases * count)
+            .map(|i| ((i * 7919) % 1000) as f64 / 137.0 - 3.5)
+            .collect();
+        let masses = [0.4, 1.9, 2.7, 0.05];
+        for how in [Aggregate::Sum, Aggregate::Max] {
+            let g = Group::new(1.0, how, dim, bases, blocks.clone());
+            assert_eq!(g.lanes.len(), 1_000 * dim * bases);
+            let blockwise = g.blockwise_metric(0..count, &masses, 0.0);
+            assert_eq!(g.metric(&masses).to_bits(), blockwise.to_bits(), "{how:?}");
+            assert!(blockwise > 0.0);
         }
     }
 }
