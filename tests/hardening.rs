@@ -553,6 +553,31 @@ fn big_memory_job() -> Value {
     json!({"preset": "paper", "kind": "analyze", "analysis": false, "sample_rate_hz": 200000})
 }
 
+/// A `mean` or `peak` objective keeps a block per sample of the optimised profile, for
+/// the force and the moment (3 rows × (J + 1) each), twice (as built, and interleaved
+/// four blocks side by side): the memory estimate holds them beside what an `rms` job needs.
+#[test]
+fn a_per_sample_objective_is_in_the_memory_estimate() {
+    let base = json!({"analysis": false});
+    let rms = support::accepted(base.clone()).cost().memory_bytes;
+    for metric in ["mean", "peak"] {
+        let job = support::accepted(
+            json!({"analysis": false, "balance": {"objective": {"metric": metric}}}),
+        );
+        let j = &job.validated.job;
+        let samples = j
+            .profile(dcr::domain::Profile::Vs)
+            .sample_count(j.sample_rate) as u64;
+        let columns = j.counterweights.len() as u64 + 1;
+        let blocks = 2 * samples * 3 * columns * 8 * 2;
+        let estimate = job.cost().memory_bytes;
+        assert!(
+            estimate >= rms + blocks,
+            "{metric}: {estimate} B against {rms} B for rms and {blocks} B of blocks"
+        );
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn running_jobs_share_a_memory_budget_and_give_memory_back() {
     let job = support::accepted(big_memory_job());

@@ -8,7 +8,7 @@
 //! count); none needs to be exact, only never far below the truth.
 
 use super::AcceptedJob;
-use crate::domain::{JobKind, Profile, Solver, SolverBudget};
+use crate::domain::{JobKind, Metric, Profile, Solver, SolverBudget};
 
 /// Bytes of one number in the result document's JSON: `-123.45678901234567,` at worst.
 const BYTES_PER_NUMBER: u64 = 22;
@@ -75,8 +75,9 @@ pub fn result_bytes(job: &AcceptedJob) -> u64 {
 }
 
 /// The run's peak memory (bytes): the kinematic samples of both profiles with a column per
-/// counterweight and the factorisation's copy of them, the time integration's states, the
-/// FRF grid, and the result document built in memory twice (typed, then as text).
+/// counterweight and the factorisation's copy of them, a `mean` or `peak` objective's
+/// blocks, the time integration's states, the FRF grid, and the result document built in
+/// memory twice (typed, then as text).
 pub fn memory_bytes(job: &AcceptedJob) -> u64 {
     let j = &job.validated.job;
     let rate = j.sample_rate;
@@ -89,6 +90,17 @@ pub fn memory_bytes(job: &AcceptedJob) -> u64 {
     // the kinematics of 2 mechanisms × 3 links per sample (positions, velocities,
     // accelerations: 9 numbers each).
     let kinematics = samples * (6 * columns * 8 * 2 + 2 * 3 * 9 * 8);
+    // A `mean` or `peak` objective has a block per sample (6 components × (J + 1)) and
+    // keeps them a second time interleaved, four blocks side by side.
+    let metric = match job.kind() {
+        JobKind::Balance => Some(job.validated.balance.objective.metric),
+        JobKind::Tradeoff => Some(job.validated.tradeoff.metric),
+        _ => None,
+    };
+    let objective = match metric {
+        Some(Metric::Mean | Metric::Peak) => samples * 6 * columns * 8 * 2,
+        _ => 0,
+    };
     let steps = j.analysis.time_steps(rate) as u64;
     // 12 states and 6 accelerations per step, per case, kept for the spectra and traces.
     let cases = if job.validated.balance.compare { 3 } else { 2 };
@@ -100,6 +112,7 @@ pub fn memory_bytes(job: &AcceptedJob) -> u64 {
     // The process's share of a job beyond its data: the solver, buffers, allocator slack.
     const BASE: u64 = 16 << 20;
     BASE.saturating_add(kinematics)
+        .saturating_add(objective)
         .saturating_add(integration)
         .saturating_add(frf)
         .saturating_add(result)
