@@ -222,23 +222,26 @@ fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
 /// The smoothed value of one group alone: [`group_model`]'s `value`, the same operations
 /// in the same order (so the same number), without the gradient, Hessian and dual parts
 /// a line search's trial points do not need.
-fn group_value(g: &Group, masses: &[f64], eps: f64, tau: f64, r: &mut [f64]) -> f64 {
+///
+/// Each block's s = √(|r|² + ε²) as [`smoothed_norm`] takes it, from
+/// [`Group::squared_norms`] (a `mean` or `peak` group's blocks four at a time).
+fn group_value(g: &Group, masses: &[f64], eps: f64, tau: f64, squares: &mut Vec<f64>) -> f64 {
     if g.weight == 0.0 {
         return 0.0;
     }
     let w = g.weight;
+    g.squared_norms(masses, squares);
+    let smoothed = squares.iter().map(|sq| (sq + eps * eps).sqrt());
     match g.aggregate {
         Aggregate::Sum => {
             let mut value = 0.0;
-            for k in 0..g.count() {
-                value += w * smoothed_norm(g, k, masses, eps, r);
+            for s in smoothed {
+                value += w * s;
             }
             value
         }
         Aggregate::Max => {
-            let norms: Vec<f64> = (0..g.count())
-                .map(|k| smoothed_norm(g, k, masses, eps, r))
-                .collect();
+            let norms: Vec<f64> = smoothed.collect();
             let (top, _, total) = soft_max(&norms, tau);
             w * (top + tau * total.ln())
         }
@@ -248,9 +251,9 @@ fn group_value(g: &Group, masses: &[f64], eps: f64, tau: f64, r: &mut [f64]) -> 
 /// [`model`]'s `value` alone (see [`group_value`]).
 fn model_value(obj: &Objective, masses: &[f64], eps: &[f64; 2], tau: &[f64; 2]) -> f64 {
     let mut value = 0.0;
+    let mut squares = Vec::new();
     for (i, g) in obj.groups.iter().enumerate() {
-        let mut r = vec![0.0; g.dim];
-        value += group_value(g, masses, eps[i], tau[i], &mut r);
+        value += group_value(g, masses, eps[i], tau[i], &mut squares);
     }
     value
 }

@@ -143,25 +143,46 @@ impl Group {
         self.blockwise_metric(side_by_side..self.count(), masses, acc)
     }
 
+    /// |M_k μ̃|² of every block k in block order into `out` (cleared first): runs of
+    /// [`LANES`] blocks side by side, the rest one at a time, each with the operations of
+    /// [`Group::residual_into`] and the sum of squares from the first row, bit for bit.
+    pub fn squared_norms(&self, masses: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.reserve(self.count());
+        if !self.lanes.is_empty() {
+            lane_squares(self.dim, self.bases, &self.lanes, masses, out);
+        }
+        with_scratch(self.dim, |r| {
+            for k in out.len()..self.count() {
+                self.residual_into(k, masses, r);
+                out.push(r.iter().map(|x| x * x).sum::<f64>());
+            }
+        });
+    }
+
     /// The aggregate of blocks `range` continued from `acc`, one block at a time.
     fn blockwise_metric(&self, range: std::ops::Range<usize>, masses: &[f64], acc: f64) -> f64 {
-        // The solvers call this for every evaluation: no allocation for the usual sizes
-        // (an `rms` block has 3(J+1) ≤ 27 rows).
-        let mut stack = [0.0; 32];
-        let mut heap = Vec::new();
-        let r: &mut [f64] = if self.dim <= stack.len() {
-            &mut stack[..self.dim]
-        } else {
-            heap.resize(self.dim, 0.0);
-            &mut heap
-        };
-        let mut acc = acc;
-        for k in range {
-            self.residual_into(k, masses, r);
-            let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
-            acc = aggregate(self.aggregate, acc, norm);
-        }
-        acc
+        with_scratch(self.dim, |r| {
+            let mut acc = acc;
+            for k in range {
+                self.residual_into(k, masses, r);
+                let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+                acc = aggregate(self.aggregate, acc, norm);
+            }
+            acc
+        })
+    }
+}
+
+/// `f` with a residual buffer of `dim` numbers. The solvers evaluate for every point: no
+/// allocation for the usual sizes (an `rms` block has 3(J+1) ≤ 27 rows).
+#[inline(always)]
+fn with_scratch<T>(dim: usize, f: impl FnOnce(&mut [f64]) -> T) -> T {
+    let mut stack = [0.0; 32];
+    if dim <= stack.len() {
+        f(&mut stack[..dim])
+    } else {
+        f(&mut vec![0.0; dim])
     }
 }
 
@@ -173,11 +194,33 @@ fn aggregate(how: Aggregate, acc: f64, norm: f64) -> f64 {
     }
 }
 
-/// [`Group::blockwise_metric`] over the interleaved runs of [`LANES`] blocks, continued
-/// from `acc`: per lane r_i = M_i0 + Σ_j M_ij μ_j left to right, |r|² = Σ_i r_i² from the
-/// first row, then each lane's norm aggregated in block order. Compiled also for AVX2,
-/// where a run's lanes fill one register; no operation is fused or reordered, so both
-/// builds give the one-block-at-a-time numbers.
+/// |r|² of each of the [`LANES`] interleaved blocks of `run`: per lane r_i = M_i0 +
+/// Σ_j M_ij μ_j left to right (`residual_into` zips a row's J entries with the masses,
+/// the shorter deciding), then Σ_i r_i² from the first row (0 + r_0² is r_0², a square
+/// being never −0, as the first step of `sum` gives). No operation is fused or
+/// reordered, so a lane is one block's numbers in any build.
+#[inline(always)]
+fn run_squares(bases: usize, run: &[f64], masses: &[f64]) -> [f64; LANES] {
+    let terms = (bases - 1).min(masses.len());
+    let mut squares = [0.0f64; LANES];
+    for row in run.chunks_exact(bases * LANES) {
+        let mut r: [f64; LANES] = std::array::from_fn(|l| row[l]);
+        for (j, &mu) in masses[..terms].iter().enumerate() {
+            let column = &row[(j + 1) * LANES..(j + 2) * LANES];
+            for l in 0..LANES {
+                r[l] += column[l] * mu;
+            }
+        }
+        for l in 0..LANES {
+            squares[l] += r[l] * r[l];
+        }
+    }
+    squares
+}
+
+/// [`Group::blockwise_metric`] over the interleaved runs, continued from `acc`: each
+/// lane's norm aggregated in block order. Compiled also for AVX2, where a run's lanes
+/// fill one register.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn lane_metric(
     dim: usize,
@@ -187,29 +230,20 @@ fn lane_metric(
     how: Aggregate,
     mut acc: f64,
 ) -> f64 {
-    // `residual_into` zips a row's J entries with the masses: the shorter decides.
-    let terms = (bases - 1).min(masses.len());
-    let row_len = bases * LANES;
-    for run in lanes.chunks_exact(dim * row_len) {
-        // 0 + r_0² is r_0² (a square is never −0), as the first step of `sum` gives.
-        let mut squares = [0.0f64; LANES];
-        for row in run.chunks_exact(row_len) {
-            let mut r: [f64; LANES] = std::array::from_fn(|l| row[l]);
-            for (j, &mu) in masses[..terms].iter().enumerate() {
-                let column = &row[(j + 1) * LANES..(j + 2) * LANES];
-                for l in 0..LANES {
-                    r[l] += column[l] * mu;
-                }
-            }
-            for l in 0..LANES {
-                squares[l] += r[l] * r[l];
-            }
-        }
-        for s in squares {
+    for run in lanes.chunks_exact(dim * bases * LANES) {
+        for s in run_squares(bases, run, masses) {
             acc = aggregate(how, acc, s.sqrt());
         }
     }
     acc
+}
+
+/// The interleaved runs' |r|², in block order, onto `out`; built like [`lane_metric`].
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn lane_squares(dim: usize, bases: usize, lanes: &[f64], masses: &[f64], out: &mut Vec<f64>) {
+    for run in lanes.chunks_exact(dim * bases * LANES) {
+        out.extend(run_squares(bases, run, masses));
+    }
 }
 
 /// The objective over one evaluation profile, ready to evaluate.
@@ -385,6 +419,16 @@ mod tests {
             g.divide_blocks(3.7);
             let blockwise = g.blockwise_metric(0..g.count(), &masses, 0.0);
             prop_assert_eq!(g.metric(&masses).to_bits(), blockwise.to_bits());
+            // Each block's |r|², as one block alone gives it.
+            let mut squares = vec![f64::NAN; 3];
+            g.squared_norms(&masses, &mut squares);
+            prop_assert_eq!(squares.len(), g.count());
+            let mut r = vec![0.0; g.dim];
+            for (k, sq) in squares.iter().enumerate() {
+                g.residual_into(k, &masses, &mut r);
+                let alone: f64 = r.iter().map(|x| x * x).sum();
+                prop_assert_eq!(sq.to_bits(), alone.to_bits(), "block {}", k);
+            }
         }
     }
 
