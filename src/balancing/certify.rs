@@ -225,24 +225,26 @@ fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
 ///
 /// Each block's s = √(|r|² + ε²) as [`smoothed_norm`] takes it, from
 /// [`Group::squared_norms`] (a `mean` or `peak` group's blocks four at a time).
-fn group_value(g: &Group, masses: &[f64], eps: f64, tau: f64, squares: &mut Vec<f64>) -> f64 {
+fn group_value(g: &Group, masses: &[f64], eps: f64, tau: f64, norms: &mut Vec<f64>) -> f64 {
     if g.weight == 0.0 {
         return 0.0;
     }
     let w = g.weight;
-    g.squared_norms(masses, squares);
-    let smoothed = squares.iter().map(|sq| (sq + eps * eps).sqrt());
+    // Each block's |r|², then its s in place.
+    g.squared_norms(masses, norms);
+    for sq in norms.iter_mut() {
+        *sq = (*sq + eps * eps).sqrt();
+    }
     match g.aggregate {
         Aggregate::Sum => {
             let mut value = 0.0;
-            for s in smoothed {
+            for s in norms.iter() {
                 value += w * s;
             }
             value
         }
         Aggregate::Max => {
-            let norms: Vec<f64> = smoothed.collect();
-            let (top, _, total) = soft_max(&norms, tau);
+            let (top, _, total) = soft_max(norms, tau);
             w * (top + tau * total.ln())
         }
     }
@@ -251,9 +253,9 @@ fn group_value(g: &Group, masses: &[f64], eps: f64, tau: f64, squares: &mut Vec<
 /// [`model`]'s `value` alone (see [`group_value`]).
 fn model_value(obj: &Objective, masses: &[f64], eps: &[f64; 2], tau: &[f64; 2]) -> f64 {
     let mut value = 0.0;
-    let mut squares = Vec::new();
+    let mut norms = Vec::new();
     for (i, g) in obj.groups.iter().enumerate() {
-        value += group_value(g, masses, eps[i], tau[i], &mut squares);
+        value += group_value(g, masses, eps[i], tau[i], &mut norms);
     }
     value
 }

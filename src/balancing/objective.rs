@@ -76,26 +76,15 @@ impl Group {
         self.interleave();
     }
 
-    /// The blocks, row-major, one after the other.
-    pub fn blocks(&self) -> &[f64] {
-        &self.blocks
-    }
-
     fn interleave(&mut self) {
+        // Whole runs only: an `rms` group's one block leaves it empty.
         let size = self.dim * self.bases;
-        let runs = self.count() / LANES;
-        // Only where there are runs to gain from: an `rms` group has one block.
-        self.lanes = if runs == 0 {
-            Vec::new()
-        } else {
-            let mut lanes = Vec::with_capacity(runs * LANES * size);
-            for run in self.blocks.chunks_exact(LANES * size).take(runs) {
-                for e in 0..size {
-                    lanes.extend((0..LANES).map(|l| run[l * size + e]));
-                }
+        self.lanes = Vec::with_capacity(self.count() / LANES * LANES * size);
+        for run in self.blocks.chunks_exact(LANES * size) {
+            for e in 0..size {
+                self.lanes.extend((0..LANES).map(|l| run[l * size + e]));
             }
-            lanes
-        };
+        }
     }
 
     pub fn count(&self) -> usize {
