@@ -12,8 +12,9 @@
 //! The y of the smoothed gradient at the final point gives a lower bound L; the true
 //! optimum lies in [L, f(μ*)], and `gap = f(μ*) − L` is what "certified" means here.
 
-use super::objective::{Aggregate, Group, Objective};
+use super::objective::{Aggregate, Group, LANES, Objective, Shape, with_shape};
 use nalgebra::{DMatrix, DVector};
+use wide::{CmpGt, f64x4};
 
 /// The box [lo_j, hi_j] of the counterweight masses.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,16 +102,6 @@ fn block_products(g: &Group, k: usize, r: &[f64], atr: &mut [f64], ata: &mut DMa
     }
 }
 
-/// Entry (c, d) of a block's Hessian AᵀA/s − (Aᵀr)(Aᵀr)ᵀ/s³ (`s3` = s·s·s), 0 where
-/// s = 0: [`block_terms`]'s matrix, element for element.
-fn hessian_entry(ata: &DMatrix<f64>, atr: &[f64], s: f64, s3: f64, c: usize, d: usize) -> f64 {
-    if s > 0.0 {
-        ata[(c, d)] / s - atr[c] * atr[d] / s3
-    } else {
-        0.0
-    }
-}
-
 /// The soft-max of a `peak` group's norms at temperature τ: the largest norm, the
 /// weights exp((s − top)/τ) and their sum (the value is w·(top + τ·ln sum)).
 fn soft_max(norms: &[f64], tau: f64) -> (f64, Vec<f64>, f64) {
@@ -135,9 +126,264 @@ fn block_offset(g: &Group, k: usize, r: &[f64]) -> f64 {
         .sum()
 }
 
+/// One run's terms, lane l being the run's block l: s = √(|r|² + ε²) and Σ_i r_i b_i, and
+/// with `products` also Aᵀr/s and the Hessian entries of the upper triangle (c ≤ d, row by
+/// row): for each block the numbers [`smoothed_norm`], [`block_offset`] and
+/// [`block_terms`] give it, the same operations in the same order (an entry is
+/// AᵀA/s − (Aᵀr)(Aᵀr)ᵀ/s³, 0 where s = 0).
+struct RunTerms {
+    s: f64x4,
+    offset: f64x4,
+    dim: usize,
+    j: usize,
+    /// r (dim), Aᵀr (J), AᵀA (J(J+1)/2), the gradient (J), the Hessian (J(J+1)/2): one
+    /// allocation for a group's model.
+    parts: Vec<f64x4>,
+}
+
+impl RunTerms {
+    fn new(dim: usize, j: usize) -> RunTerms {
+        RunTerms {
+            s: f64x4::ZERO,
+            offset: f64x4::ZERO,
+            dim,
+            j,
+            parts: vec![f64x4::ZERO; dim + 2 * j + j * (j + 1)],
+        }
+    }
+
+    fn grad(&self) -> &[f64x4] {
+        let start = self.dim + self.j + self.j * (self.j + 1) / 2;
+        &self.parts[start..start + self.j]
+    }
+
+    fn hess(&self) -> &[f64x4] {
+        &self.parts[self.dim + 2 * self.j + self.j * (self.j + 1) / 2..]
+    }
+}
+
+/// A [`RunTerms`]'s `parts` of a `dim` × (J + 1) block: (r, Aᵀr, AᵀA, gradient,
+/// Hessian).
+#[allow(clippy::type_complexity)]
+fn split_parts(
+    parts: &mut [f64x4],
+    dim: usize,
+    j: usize,
+) -> (
+    &mut [f64x4],
+    &mut [f64x4],
+    &mut [f64x4],
+    &mut [f64x4],
+    &mut [f64x4],
+) {
+    let (r, rest) = parts.split_at_mut(dim);
+    let (atr, rest) = rest.split_at_mut(j);
+    let (ata, rest) = rest.split_at_mut(j * (j + 1) / 2);
+    let (grad, hess) = rest.split_at_mut(j);
+    (r, atr, ata, grad, hess)
+}
+
+/// [`RunTerms`] of one interleaved run (`Group::runs`) of `dim` × `bases` blocks, its
+/// lanes side by side in vector operations: each a separate multiply, add or divide, none
+/// fused or reordered, so each lane is its block's numbers (a zero block padding a run
+/// gives numbers nobody reads).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn run_terms(
+    dim: usize,
+    bases: usize,
+    run: &[f64],
+    masses: &[f64],
+    eps: f64,
+    products: bool,
+    t: &mut RunTerms,
+) {
+    with_shape!(dim, bases, masses.len(), |shape| shape_terms(
+        shape, run, masses, eps, products, t
+    ))
+}
+
+#[inline(always)]
+fn shape_terms<S: Shape>(
+    shape: S,
+    run: &[f64],
+    masses: &[f64],
+    eps: f64,
+    products: bool,
+    t: &mut RunTerms,
+) {
+    let (rows, bases) = (shape.rows(), shape.bases());
+    let j = bases - 1;
+    let masses = &masses[..shape.terms(masses.len())];
+    // Entry (i, c) of the run's blocks, lane by lane.
+    let cells = &run.as_chunks::<LANES>().0[..rows * bases];
+    let cell = |i: usize, c: usize| f64x4::new(cells[i * bases + c]);
+    let (r, atr, ata, grad, hess) = split_parts(&mut t.parts, t.dim, t.j);
+    let r = &mut r[..rows];
+    // r_i = M_i0 + Σ_j M_ij μ_j left to right, as `Group::residual_into`.
+    for (i, r) in r.iter_mut().enumerate() {
+        let mut v = cell(i, 0);
+        for (c, &mu) in masses.iter().enumerate() {
+            v += cell(i, c + 1) * mu;
+        }
+        *r = v;
+    }
+    // Σ_i r_i² from the first row (0 + r_0² is what `sum`'s first step gives r_0², a
+    // square being never −0), and Σ_i r_i b_i from `sum`'s own start.
+    let start: f64 = std::iter::empty::<f64>().sum();
+    let (mut squares, mut offset) = (f64x4::ZERO, f64x4::splat(start));
+    for (i, &r) in r.iter().enumerate() {
+        squares += r * r;
+        offset += r * cell(i, 0);
+    }
+    let s = (squares + eps * eps).sqrt();
+    t.s = s;
+    t.offset = offset;
+    if !products {
+        return;
+    }
+    // Aᵀr and AᵀA, each summed over the rows from a zero as `block_products` does.
+    let (atr, ata) = (&mut atr[..j], &mut ata[..j * (j + 1) / 2]);
+    let mut e = 0;
+    for (c, atr) in atr.iter_mut().enumerate() {
+        let mut sum = f64x4::ZERO;
+        for (i, &r) in r.iter().enumerate() {
+            sum += cell(i, c + 1) * r;
+        }
+        *atr = sum;
+        for d in c..j {
+            let mut sum = f64x4::ZERO;
+            for i in 0..rows {
+                sum += cell(i, c + 1) * cell(i, d + 1);
+            }
+            ata[e] = sum;
+            e += 1;
+        }
+    }
+    let s3 = s * s * s;
+    let positive = s.cmp_gt(f64x4::ZERO);
+    for (grad, &atr) in grad[..j].iter_mut().zip(atr.iter()) {
+        *grad = atr / s;
+    }
+    let mut e = 0;
+    for c in 0..j {
+        for d in c..j {
+            let entry = ata[e] / s - atr[c] * atr[d] / s3;
+            hess[e] = positive.blend(entry, f64x4::ZERO);
+            e += 1;
+        }
+    }
+}
+
+/// A group's running sums over its blocks, in block order: the smoothed value, the
+/// gradient (for `peak` the soft-max mean of the blocks' gradients), the Hessian's upper
+/// triangle and the dual offset.
+struct Sums {
+    value: f64,
+    /// The gradient (J), then the Hessian's upper triangle (J(J+1)/2).
+    sums: Vec<f64>,
+    j: usize,
+    offset: f64,
+}
+
+impl Sums {
+    fn new(j: usize) -> Sums {
+        Sums {
+            value: 0.0,
+            sums: vec![0.0; j + j * (j + 1) / 2],
+            j,
+            offset: 0.0,
+        }
+    }
+
+    /// The Hessian, its lower triangle mirrored from the upper one: every entry (d, c)
+    /// below the diagonal is a sum of the same terms in the same order as (c, d) (AᵀA is
+    /// symmetric and a product commutes), so the copy is the number that sum gives.
+    fn hessian(&self) -> DMatrix<f64> {
+        let j = self.j;
+        let mut hess = DMatrix::zeros(j, j);
+        let mut upper = self.sums[j..].iter();
+        for c in 0..j {
+            for d in c..j {
+                let h = *upper.next().expect("j(j+1)/2 entries");
+                hess[(c, d)] = h;
+                hess[(d, c)] = h;
+            }
+        }
+        hess
+    }
+}
+
+/// A `mean` group's terms of the first `real` blocks of a run added to `sums`, block by
+/// block: w·s, w·Aᵀr/s, w·H and w·(Σ r_i b_i)/s (y = w r/s, inside the ball |y| ≤ w).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn add_summed(t: &RunTerms, real: usize, w: f64, sums: &mut Sums) {
+    let (s, offset) = (t.s.as_array_ref(), t.offset.as_array_ref());
+    for l in 0..real {
+        sums.value += w * s[l];
+        sums.offset += w * offset[l] / s[l].max(f64::MIN_POSITIVE);
+    }
+    for (acc, grad) in sums.sums[..sums.j].iter_mut().zip(t.grad()) {
+        for g in &grad.as_array_ref()[..real] {
+            *acc += g * w;
+        }
+    }
+    for (acc, hess) in sums.sums[sums.j..].iter_mut().zip(t.hess()) {
+        for h in &hess.as_array_ref()[..real] {
+            *acc += h * w;
+        }
+    }
+}
+
+/// A `peak` group's terms of the first `real` blocks of a run added to `sums`, block by
+/// block, each weighted by its soft-max share p = weight / `total` (`weights` and
+/// `offsets` are the run's): p·Aᵀr/s into the mean gradient, w·p·H + (w·p/τ)·g gᵀ into
+/// the Hessian, w·p times the block's dual offset (already divided by s; y_k = w π_k
+/// r_k / s_k, Σ_k |y_k| ≤ w).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+#[allow(clippy::too_many_arguments)]
+fn add_soft_max(
+    t: &RunTerms,
+    real: usize,
+    weights: &[f64],
+    offsets: &[f64],
+    total: f64,
+    w: f64,
+    tau: f64,
+    sums: &mut Sums,
+) {
+    let mut p = [0.0; LANES];
+    for (p, weight) in p.iter_mut().zip(&weights[..real]) {
+        *p = weight / total;
+    }
+    for (acc, grad) in sums.sums[..sums.j].iter_mut().zip(t.grad()) {
+        let grad = grad.as_array_ref();
+        for l in 0..real {
+            *acc += grad[l] * p[l];
+        }
+    }
+    let mut upper = sums.sums[sums.j..].iter_mut().zip(t.hess());
+    let grad = t.grad();
+    for (c, gc) in grad.iter().enumerate() {
+        for (gd, (acc, hess)) in grad[c..].iter().zip(upper.by_ref()) {
+            let (gc, gd, hess) = (gc.as_array_ref(), gd.as_array_ref(), hess.as_array_ref());
+            for l in 0..real {
+                *acc += hess[l] * (w * p[l]);
+                *acc += gc[l] * gd[l] * (w * p[l] / tau);
+            }
+        }
+    }
+    for (p, off) in p.iter().zip(&offsets[..real]) {
+        sums.offset += w * p * off;
+    }
+}
+
+/// A group's smoothed value, gradient, Hessian and dual parts: for every block the
+/// numbers [`block_terms`] gives, summed (`mean`) or soft-max weighted (`peak`) in block
+/// order, element for element the same operations. The blocks are taken four at a time
+/// ([`run_terms`]) and the Hessian summed over its upper triangle, then mirrored
+/// ([`Sums::hessian`]).
 fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
     let j = g.bases - 1;
-    let mut r = vec![0.0; g.dim];
     let mut model = GroupModel {
         value: 0.0,
         grad: DVector::zeros(j),
@@ -149,71 +395,57 @@ fn group_model(g: &Group, masses: &[f64], eps: f64, tau: f64) -> GroupModel {
         return model;
     }
     let w = g.weight;
+    let mut t = RunTerms::new(g.dim, j);
+    let mut sums = Sums::new(j);
     match g.aggregate {
         Aggregate::Sum => {
-            // [`block_terms`] summed in place: element for element the same operations
-            // (a sum over every sample of `mean` would otherwise allocate five vectors
-            // and matrices per sample).
-            let mut atr = vec![0.0; j];
-            let mut ata = DMatrix::zeros(j, j);
-            for k in 0..g.count() {
-                let s = smoothed_norm(g, k, masses, eps, &mut r);
-                block_products(g, k, &r, &mut atr, &mut ata);
-                model.value += w * s;
-                let s3 = s * s * s;
-                for c in 0..j {
-                    let grad = atr[c] / s;
-                    model.grad[c] += grad * w;
-                    model.dual_slope[c] += grad * w;
-                    for d in 0..j {
-                        model.hess[(c, d)] += hessian_entry(&ata, &atr, s, s3, c, d) * w;
-                    }
-                }
-                // y = w r / s: inside the ball |y| ≤ w.
-                model.dual_offset += w * block_offset(g, k, &r) / s.max(f64::MIN_POSITIVE);
+            for (run, real) in g.runs() {
+                run_terms(g.dim, g.bases, run, masses, eps, true, &mut t);
+                add_summed(&t, real, w, &mut sums);
             }
+            model.value = sums.value;
+            model.grad = DVector::from_column_slice(&sums.sums[..j]);
+            model.dual_slope = model.grad.clone();
+            model.hess = sums.hessian();
+            model.dual_offset = sums.offset;
         }
         Aggregate::Max => {
-            // [`block_terms`] weighted in place, element for element the same operations:
-            // the norms and dual offsets first (the soft-max weights need them all), then
-            // each block's gradient and Hessian again from its residual.
-            let (norms, offsets): (Vec<f64>, Vec<f64>) = (0..g.count())
-                .map(|k| {
-                    let s = smoothed_norm(g, k, masses, eps, &mut r);
-                    (s, block_offset(g, k, &r) / s.max(f64::MIN_POSITIVE))
-                })
-                .unzip();
-            let (top, weights, total) = soft_max(&norms, tau);
-            let mut mean_grad = DVector::zeros(j);
-            let mut atr = vec![0.0; j];
-            let mut grad = vec![0.0; j];
-            let mut ata = DMatrix::zeros(j, j);
-            for (k, ((&s, off), weight)) in norms.iter().zip(&offsets).zip(&weights).enumerate() {
-                g.residual_into(k, masses, &mut r);
-                block_products(g, k, &r, &mut atr, &mut ata);
-                let p = weight / total;
-                let s3 = s * s * s;
-                for c in 0..j {
-                    grad[c] = atr[c] / s;
-                    mean_grad[c] += grad[c] * p;
+            // The norms and dual offsets first (the soft-max weights need them all), then
+            // each block's gradient and Hessian again.
+            let mut norms = Vec::with_capacity(g.count());
+            let mut offsets = Vec::with_capacity(g.count());
+            for (run, real) in g.runs() {
+                run_terms(g.dim, g.bases, run, masses, eps, false, &mut t);
+                let (s, offset) = (t.s.as_array_ref(), t.offset.as_array_ref());
+                for l in 0..real {
+                    norms.push(s[l]);
+                    offsets.push(offset[l] / s[l].max(f64::MIN_POSITIVE));
                 }
-                for c in 0..j {
-                    for d in 0..j {
-                        model.hess[(c, d)] += hessian_entry(&ata, &atr, s, s3, c, d) * (w * p);
-                    }
-                }
-                for c in 0..j {
-                    for d in 0..j {
-                        model.hess[(c, d)] += grad[c] * grad[d] * (w * p / tau);
-                    }
-                }
-                // y_k = w π_k r_k / s_k: Σ_k |y_k| ≤ w.
-                model.dual_offset += w * p * off;
             }
+            let (top, weights, total) = soft_max(&norms, tau);
+            let mut first = 0;
+            for (run, real) in g.runs() {
+                run_terms(g.dim, g.bases, run, masses, eps, true, &mut t);
+                let blocks = first..first + real;
+                add_soft_max(
+                    &t,
+                    real,
+                    &weights[blocks.clone()],
+                    &offsets[blocks],
+                    total,
+                    w,
+                    tau,
+                    &mut sums,
+                );
+                first += real;
+            }
+            let mean_grad = DVector::from_column_slice(&sums.sums[..j]);
+            model.hess = sums.hessian();
             model.hess -= (&mean_grad * mean_grad.transpose()) * (w / tau);
             model.value = w * (top + tau * total.ln());
             model.grad = &mean_grad * w;
             model.dual_slope = mean_grad * w;
+            model.dual_offset = sums.offset;
         }
     }
     model
@@ -593,7 +825,17 @@ mod tests {
 
     /// Blocks of a deterministic pseudo-random sequence in [−1, 1).
     fn group(aggregate: Aggregate, dim: usize, count: usize, weight: f64, seed: u64) -> Group {
-        let bases = 5;
+        shaped_group(aggregate, dim, 5, count, weight, seed)
+    }
+
+    fn shaped_group(
+        aggregate: Aggregate,
+        dim: usize,
+        bases: usize,
+        count: usize,
+        weight: f64,
+        seed: u64,
+    ) -> Group {
         let mut state = seed;
         let blocks = (0..dim * bases * count)
             .map(|_| {
@@ -615,8 +857,8 @@ mod tests {
     }
 
     /// The objectives of each metric's shape: `rms` one tall block per group, `mean`
-    /// many small summed blocks, `peak` many small blocks under a max; and a group of
-    /// weight 0.
+    /// many small summed blocks, `peak` many small blocks under a max; a group of weight 0;
+    /// block counts that fill whole runs of four, leave a remainder, or fill none.
     fn objectives() -> Vec<Objective> {
         vec![
             objective(
@@ -634,7 +876,32 @@ mod tests {
                 group(Aggregate::Max, 3, 50, 1.0, 5),
                 group(Aggregate::Max, 3, 50, 2.5, 6),
             ),
+            // One run of four and three blocks after it; three blocks alone (a padded run).
+            objective(
+                Metric::Mean,
+                group(Aggregate::Sum, 3, 7, 0.3, 7),
+                group(Aggregate::Sum, 3, 3, 1.5, 8),
+            ),
+            objective(
+                Metric::Peak,
+                group(Aggregate::Max, 3, 7, 1.0, 9),
+                group(Aggregate::Max, 3, 3, 0.5, 10),
+            ),
         ]
+    }
+
+    /// Every group of [`objectives`], and three-row groups of one to eight counterweights
+    /// (each its own compiled shape; the four points' masses are then more or fewer than
+    /// J, and for J > 4 the residual takes the first four columns alone).
+    fn groups() -> Vec<Group> {
+        let mut groups: Vec<Group> = objectives().into_iter().flat_map(|o| o.groups).collect();
+        for bases in 2..=9 {
+            for aggregate in [Aggregate::Sum, Aggregate::Max] {
+                let seed = 20 + bases as u64;
+                groups.push(shaped_group(aggregate, 3, bases, 9, 0.8, seed));
+            }
+        }
+        groups
     }
 
     fn bounds() -> Bounds {
@@ -671,50 +938,48 @@ mod tests {
 
     #[test]
     fn a_soft_max_group_is_its_blocks_terms_weighted_bit_for_bit() {
-        for obj in objectives() {
-            for g in obj.groups.iter().filter(|g| g.aggregate == Aggregate::Max) {
-                for x in POINTS {
-                    for (eps, tau) in [(1e-14, 1e-3), (1e-6, 0.05), (0.1, 1.0)] {
-                        let m = group_model(g, &x, eps, tau);
-                        // The soft-max as it was before it was done in place.
-                        let (w, j) = (g.weight, g.bases - 1);
-                        let mut r = vec![0.0; g.dim];
-                        let terms: Vec<_> = (0..g.count())
-                            .map(|k| {
-                                let t = block_terms(g, k, &x, eps, &mut r);
-                                let off = block_offset(g, k, &r) / t.0.max(f64::MIN_POSITIVE);
-                                (t, off)
-                            })
-                            .collect();
-                        let top = terms
-                            .iter()
-                            .map(|((s, _, _), _)| *s)
-                            .fold(f64::MIN, f64::max);
-                        let weights: Vec<f64> = terms
-                            .iter()
-                            .map(|((s, _, _), _)| ((s - top) / tau).exp())
-                            .collect();
-                        let total: f64 = weights.iter().sum();
-                        let mut mean_grad = DVector::zeros(j);
-                        let (mut hess, mut offset) = (DMatrix::zeros(j, j), 0.0);
-                        for (((_, grad, h), off), p) in terms.iter().zip(&weights) {
-                            let p = p / total;
-                            mean_grad += grad * p;
-                            hess += h * (w * p);
-                            hess += (grad * grad.transpose()) * (w * p / tau);
-                            offset += w * p * off;
-                        }
-                        hess -= (&mean_grad * mean_grad.transpose()) * (w / tau);
-                        let value = w * (top + tau * total.ln());
-                        assert_eq!(m.value.to_bits(), value.to_bits());
-                        assert_eq!(m.dual_offset.to_bits(), offset.to_bits());
-                        assert_eq!(bits(m.grad.as_slice()), bits((&mean_grad * w).as_slice()));
-                        assert_eq!(
-                            bits(m.dual_slope.as_slice()),
-                            bits((mean_grad * w).as_slice())
-                        );
-                        assert_eq!(bits(m.hess.as_slice()), bits(hess.as_slice()));
+        for g in groups().iter().filter(|g| g.aggregate == Aggregate::Max) {
+            for x in POINTS {
+                for (eps, tau) in [(1e-14, 1e-3), (1e-6, 0.05), (0.1, 1.0)] {
+                    let m = group_model(g, &x, eps, tau);
+                    // The soft-max as it was before it was done in place.
+                    let (w, j) = (g.weight, g.bases - 1);
+                    let mut r = vec![0.0; g.dim];
+                    let terms: Vec<_> = (0..g.count())
+                        .map(|k| {
+                            let t = block_terms(g, k, &x, eps, &mut r);
+                            let off = block_offset(g, k, &r) / t.0.max(f64::MIN_POSITIVE);
+                            (t, off)
+                        })
+                        .collect();
+                    let top = terms
+                        .iter()
+                        .map(|((s, _, _), _)| *s)
+                        .fold(f64::MIN, f64::max);
+                    let weights: Vec<f64> = terms
+                        .iter()
+                        .map(|((s, _, _), _)| ((s - top) / tau).exp())
+                        .collect();
+                    let total: f64 = weights.iter().sum();
+                    let mut mean_grad = DVector::zeros(j);
+                    let (mut hess, mut offset) = (DMatrix::zeros(j, j), 0.0);
+                    for (((_, grad, h), off), p) in terms.iter().zip(&weights) {
+                        let p = p / total;
+                        mean_grad += grad * p;
+                        hess += h * (w * p);
+                        hess += (grad * grad.transpose()) * (w * p / tau);
+                        offset += w * p * off;
                     }
+                    hess -= (&mean_grad * mean_grad.transpose()) * (w / tau);
+                    let value = w * (top + tau * total.ln());
+                    assert_eq!(m.value.to_bits(), value.to_bits());
+                    assert_eq!(m.dual_offset.to_bits(), offset.to_bits());
+                    assert_eq!(bits(m.grad.as_slice()), bits((&mean_grad * w).as_slice()));
+                    assert_eq!(
+                        bits(m.dual_slope.as_slice()),
+                        bits((mean_grad * w).as_slice())
+                    );
+                    assert_eq!(bits(m.hess.as_slice()), bits(hess.as_slice()));
                 }
             }
         }
@@ -722,34 +987,32 @@ mod tests {
 
     #[test]
     fn a_summed_group_is_its_blocks_terms_summed_bit_for_bit() {
-        for obj in objectives() {
-            for g in obj.groups.iter().filter(|g| g.aggregate == Aggregate::Sum) {
-                for x in POINTS {
-                    for eps in [1e-14, 1e-6, 0.1] {
-                        let m = group_model(g, &x, eps, 1.0);
-                        // What the sum was before it was done in place: each block's
-                        // terms as vectors and matrices, then added.
-                        let (w, j) = (g.weight, g.bases - 1);
-                        let (mut value, mut offset) = (0.0, 0.0);
-                        let (mut grad, mut slope) = (DVector::zeros(j), DVector::zeros(j));
-                        let mut hess = DMatrix::zeros(j, j);
-                        let mut r = vec![0.0; g.dim];
-                        if w != 0.0 {
-                            for k in 0..g.count() {
-                                let (s, gk, hk) = block_terms(g, k, &x, eps, &mut r);
-                                value += w * s;
-                                grad += &gk * w;
-                                hess += hk * w;
-                                offset += w * block_offset(g, k, &r) / s.max(f64::MIN_POSITIVE);
-                                slope += gk * w;
-                            }
+        for g in groups().iter().filter(|g| g.aggregate == Aggregate::Sum) {
+            for x in POINTS {
+                for eps in [1e-14, 1e-6, 0.1] {
+                    let m = group_model(g, &x, eps, 1.0);
+                    // What the sum was before it was done in place: each block's
+                    // terms as vectors and matrices, then added.
+                    let (w, j) = (g.weight, g.bases - 1);
+                    let (mut value, mut offset) = (0.0, 0.0);
+                    let (mut grad, mut slope) = (DVector::zeros(j), DVector::zeros(j));
+                    let mut hess = DMatrix::zeros(j, j);
+                    let mut r = vec![0.0; g.dim];
+                    if w != 0.0 {
+                        for k in 0..g.count() {
+                            let (s, gk, hk) = block_terms(g, k, &x, eps, &mut r);
+                            value += w * s;
+                            grad += &gk * w;
+                            hess += hk * w;
+                            offset += w * block_offset(g, k, &r) / s.max(f64::MIN_POSITIVE);
+                            slope += gk * w;
                         }
-                        assert_eq!(m.value.to_bits(), value.to_bits());
-                        assert_eq!(m.dual_offset.to_bits(), offset.to_bits());
-                        assert_eq!(bits(m.grad.as_slice()), bits(grad.as_slice()));
-                        assert_eq!(bits(m.dual_slope.as_slice()), bits(slope.as_slice()));
-                        assert_eq!(bits(m.hess.as_slice()), bits(hess.as_slice()));
                     }
+                    assert_eq!(m.value.to_bits(), value.to_bits());
+                    assert_eq!(m.dual_offset.to_bits(), offset.to_bits());
+                    assert_eq!(bits(m.grad.as_slice()), bits(grad.as_slice()));
+                    assert_eq!(bits(m.dual_slope.as_slice()), bits(slope.as_slice()));
+                    assert_eq!(bits(m.hess.as_slice()), bits(hess.as_slice()));
                 }
             }
         }

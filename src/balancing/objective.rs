@@ -13,6 +13,7 @@
 
 use crate::domain::{Metric, Normalize, ObjectiveSettings};
 use crate::mechanism::ProfileEvaluation;
+use wide::f64x4;
 
 /// F_ref (N) and T_ref (N·m) of `normalize: none`: the paper's units, 1 N and 1 N·mm, so
 /// that the objective adds newtons to newton-millimetres as eq. (30) does.
@@ -38,10 +39,13 @@ pub struct Group {
     /// each run of `LANES` consecutive blocks, entry e of each (row-major), then entry e+1.
     /// Only whole runs; empty when the group has fewer blocks than that.
     lanes: Vec<f64>,
+    /// The blocks after the whole runs, interleaved into one more run padded with zero
+    /// blocks; empty when the count is a multiple of [`LANES`].
+    tail: Vec<f64>,
 }
 
 /// Blocks [`Group::metric`] evaluates at once (four f64 lanes of AVX2).
-const LANES: usize = 4;
+pub(super) const LANES: usize = 4;
 
 impl Group {
     /// A group of `blocks.len() / (dim · bases)` blocks.
@@ -63,6 +67,7 @@ impl Group {
             bases,
             blocks,
             lanes: Vec::new(),
+            tail: Vec::new(),
         };
         g.interleave();
         g
@@ -80,7 +85,20 @@ impl Group {
         // Whole runs only: an `rms` group's one block leaves it empty.
         let size = self.dim * self.bases;
         self.lanes = Vec::with_capacity(self.count() / LANES * LANES * size);
-        for run in self.blocks.chunks_exact(LANES * size) {
+        let runs = self.blocks.chunks_exact(LANES * size);
+        let rest = runs.remainder();
+        self.tail = if rest.is_empty() {
+            Vec::new()
+        } else {
+            let mut run = vec![0.0; LANES * size];
+            for (l, block) in rest.chunks_exact(size).enumerate() {
+                for (e, v) in block.iter().enumerate() {
+                    run[e * LANES + l] = *v;
+                }
+            }
+            run
+        };
+        for run in runs {
             for e in 0..size {
                 self.lanes.extend((0..LANES).map(|l| run[l * size + e]));
             }
@@ -89,6 +107,17 @@ impl Group {
 
     pub fn count(&self) -> usize {
         self.blocks.len() / (self.dim * self.bases)
+    }
+
+    /// Every block in runs of [`LANES`], interleaved as `lanes` holds them, each with the
+    /// number of real blocks in it: the whole runs, then `tail`.
+    pub(super) fn runs(&self) -> impl Iterator<Item = (&[f64], usize)> {
+        let size = self.dim * self.bases;
+        let rest = self.count() % LANES;
+        self.lanes
+            .chunks_exact(LANES * size)
+            .map(|run| (run, LANES))
+            .chain((rest > 0).then_some((self.tail.as_slice(), rest)))
     }
 
     pub fn block(&self, k: usize) -> &[f64] {
@@ -183,26 +212,122 @@ fn aggregate(how: Aggregate, acc: f64, norm: f64) -> f64 {
     }
 }
 
-/// |r|² of each of the [`LANES`] interleaved blocks of `run`: per lane r_i = M_i0 +
-/// Σ_j M_ij μ_j left to right (`residual_into` zips a row's J entries with the masses,
-/// the shorter deciding), then Σ_i r_i² from the first row (0 + r_0² is r_0², a square
-/// being never −0, as the first step of `sum` gives). No operation is fused or
-/// reordered, so a lane is one block's numbers in any build.
-#[inline(always)]
-fn run_squares(bases: usize, run: &[f64], masses: &[f64]) -> [f64; LANES] {
-    let terms = (bases - 1).min(masses.len());
-    let mut squares = [0.0f64; LANES];
-    for row in run.chunks_exact(bases * LANES) {
-        let mut r: [f64; LANES] = std::array::from_fn(|l| row[l]);
-        for (j, &mu) in masses[..terms].iter().enumerate() {
-            let column = &row[(j + 1) * LANES..(j + 2) * LANES];
-            for l in 0..LANES {
-                r[l] += column[l] * mu;
+/// The shape of a group's blocks: `rows` × `bases` (J + 1), and how many of the J
+/// columns a residual takes (`residual_into` zips a row's J entries with the masses, the
+/// shorter deciding). A [`Fixed`] shape is known when the code is compiled, so the loops
+/// over a block unroll into straight vector code; [`Sized`] is any other.
+pub(super) trait Shape: Copy {
+    fn rows(self) -> usize;
+    fn bases(self) -> usize;
+    fn terms(self, masses: usize) -> usize;
+}
+
+/// A block of `ROWS` × `BASES` and masses at least `BASES − 1` long.
+#[derive(Clone, Copy)]
+pub(super) struct Fixed<const ROWS: usize, const BASES: usize>;
+
+impl<const ROWS: usize, const BASES: usize> Shape for Fixed<ROWS, BASES> {
+    #[inline(always)]
+    fn rows(self) -> usize {
+        ROWS
+    }
+    #[inline(always)]
+    fn bases(self) -> usize {
+        BASES
+    }
+    #[inline(always)]
+    fn terms(self, _masses: usize) -> usize {
+        BASES - 1
+    }
+}
+
+#[derive(Clone, Copy)]
+pub(super) struct Sized {
+    pub rows: usize,
+    pub bases: usize,
+}
+
+impl Shape for Sized {
+    #[inline(always)]
+    fn rows(self) -> usize {
+        self.rows
+    }
+    #[inline(always)]
+    fn bases(self) -> usize {
+        self.bases
+    }
+    #[inline(always)]
+    fn terms(self, masses: usize) -> usize {
+        (self.bases - 1).min(masses)
+    }
+}
+
+/// `$body` with `$shape` bound to the [`Shape`] of blocks of `$rows` × `$bases` for a
+/// residual of `$masses` masses: [`Fixed`] for the three rows of a `mean` or `peak`
+/// block (a force or moment per sample) of one to eight counterweights, [`Sized`]
+/// otherwise. Each arm is its own copy of `$body`.
+macro_rules! with_shape {
+    ($rows:expr, $bases:expr, $masses:expr, |$shape:ident| $body:expr) => {{
+        use $crate::balancing::objective::{Fixed, Sized};
+        let (rows, bases, masses): (usize, usize, usize) = ($rows, $bases, $masses);
+        match (rows, bases) {
+            (3, 2) if masses >= 1 => {
+                let $shape = Fixed::<3, 2>;
+                $body
+            }
+            (3, 3) if masses >= 2 => {
+                let $shape = Fixed::<3, 3>;
+                $body
+            }
+            (3, 4) if masses >= 3 => {
+                let $shape = Fixed::<3, 4>;
+                $body
+            }
+            (3, 5) if masses >= 4 => {
+                let $shape = Fixed::<3, 5>;
+                $body
+            }
+            (3, 6) if masses >= 5 => {
+                let $shape = Fixed::<3, 6>;
+                $body
+            }
+            (3, 7) if masses >= 6 => {
+                let $shape = Fixed::<3, 7>;
+                $body
+            }
+            (3, 8) if masses >= 7 => {
+                let $shape = Fixed::<3, 8>;
+                $body
+            }
+            (3, 9) if masses >= 8 => {
+                let $shape = Fixed::<3, 9>;
+                $body
+            }
+            _ => {
+                let $shape = Sized { rows, bases };
+                $body
             }
         }
-        for l in 0..LANES {
-            squares[l] += r[l] * r[l];
+    }};
+}
+pub(super) use with_shape;
+
+/// |r|² of each of the [`LANES`] interleaved blocks of `run`: per lane r_i = M_i0 +
+/// Σ_j M_ij μ_j left to right over the shape's terms, then Σ_i r_i² from the first row
+/// (0 + r_0² is r_0², a square being never −0, as the first step of `sum` gives). No
+/// operation is fused or reordered, so a lane is one block's numbers in any build.
+#[inline(always)]
+fn run_squares<S: Shape>(shape: S, run: &[f64], masses: &[f64]) -> f64x4 {
+    let bases = shape.bases();
+    let masses = &masses[..shape.terms(masses.len())];
+    let cells = &run.as_chunks::<LANES>().0[..shape.rows() * bases];
+    let mut squares = f64x4::ZERO;
+    for row in cells.chunks_exact(bases) {
+        let mut r = f64x4::new(row[0]);
+        for (column, &mu) in row[1..].iter().zip(masses) {
+            r += f64x4::new(*column) * mu;
         }
+        squares += r * r;
     }
     squares
 }
@@ -219,20 +344,25 @@ fn lane_metric(
     how: Aggregate,
     mut acc: f64,
 ) -> f64 {
-    for run in lanes.chunks_exact(dim * bases * LANES) {
-        for s in run_squares(bases, run, masses) {
-            acc = aggregate(how, acc, s.sqrt());
+    with_shape!(dim, bases, masses.len(), |shape| {
+        for run in lanes.chunks_exact(dim * bases * LANES) {
+            // Each lane's square root: correctly rounded, so four at once are the same.
+            for norm in run_squares(shape, run, masses).sqrt().to_array() {
+                acc = aggregate(how, acc, norm);
+            }
         }
-    }
-    acc
+        acc
+    })
 }
 
 /// The interleaved runs' |r|², in block order, onto `out`; built like [`lane_metric`].
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn lane_squares(dim: usize, bases: usize, lanes: &[f64], masses: &[f64], out: &mut Vec<f64>) {
-    for run in lanes.chunks_exact(dim * bases * LANES) {
-        out.extend(run_squares(bases, run, masses));
-    }
+    with_shape!(dim, bases, masses.len(), |shape| {
+        for run in lanes.chunks_exact(dim * bases * LANES) {
+            out.extend(run_squares(shape, run, masses).to_array());
+        }
+    })
 }
 
 /// The objective over one evaluation profile, ready to evaluate.
@@ -376,15 +506,16 @@ mod tests {
 
     fn group_strategy() -> impl Strategy<Value = (Group, Vec<f64>)> {
         // Shapes of `rms` (one block of up to 3(J+1) rows) and of `mean` / `peak` (three
-        // rows a block), with block counts on both sides of whole runs of four; entries
-        // of every sign and size, exact zeros among them.
+        // rows a block, each J of 1…8 its own compiled shape, and J = 9 beyond them), with
+        // block counts on both sides of whole runs of four; entries of every sign and
+        // size, exact zeros among them.
         let entry =
             prop_oneof![6 => -1e3..1e3f64, 1 => -1e-9..1e-9f64, 1 => Just(0.0), 1 => Just(-0.0)];
-        (1usize..8, 1usize..7, 0usize..23, any::<bool>()).prop_flat_map(
+        (1usize..8, 1usize..11, 0usize..23, any::<bool>()).prop_flat_map(
             move |(dim, bases, count, max)| {
                 (
                     prop::collection::vec(entry.clone(), dim * bases * count),
-                    prop::collection::vec(0.0..12.0f64, bases.saturating_sub(1)..bases + 1),
+                    prop::collection::vec(0.0..12.0f64, bases.saturating_sub(2)..bases + 1),
                 )
                     .prop_map(move |(blocks, masses)| {
                         let how = if max { Aggregate::Max } else { Aggregate::Sum };
@@ -398,9 +529,9 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(300))]
 
         /// The side-by-side evaluation is the one-block-at-a-time one, bit for bit, for
-        /// either aggregate, any shape, and masses as many as the blocks' J or one more
-        /// (the zip of a row with the masses stops at the shorter); and so it stays after
-        /// the blocks are divided.
+        /// either aggregate, any shape, and masses one fewer than the blocks' J, as many or
+        /// one more (the zip of a row with the masses stops at the shorter); and so it
+        /// stays after the blocks are divided.
         #[test]
         fn metric_is_the_blockwise_metric_bit_for_bit((mut g, masses) in group_strategy()) {
             let blockwise = g.blockwise_metric(0..g.count(), &masses, 0.0);
