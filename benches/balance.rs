@@ -5,7 +5,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dcr::balancing::ablation::ResimulatedRms;
-use dcr::balancing::{Bounds, Control, Objective, solve};
+use dcr::balancing::{Bounds, Control, Objective, certified_optimum, solve};
 use dcr::domain::Limits;
 use dcr::kinds::accept_text;
 use dcr::mechanism::ProfileEvaluation;
@@ -103,5 +103,35 @@ fn ablation(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, end_to_end, ablation);
+/// The parts of a `mean` / `peak` job (a 3 × (J+1) block per sample, four blocks at a
+/// time): one objective evaluation, as Nelder–Mead makes about a thousand, and the
+/// certified optimum from the optimiser's point, on the preset's VS profile.
+fn per_sample_metrics(c: &mut Criterion) {
+    dcr::tune_allocator();
+    for metric in ["mean", "peak"] {
+        let text = format!(
+            r#"{{"preset": "paper", "balance": {{"objective": {{"metric": "{metric}"}}}}}}"#
+        );
+        let accepted = accept_text(&text, &Limits::default()).unwrap();
+        let (job, settings) = (&accepted.validated.job, &accepted.validated.balance);
+        let eval = ProfileEvaluation::new(job, job.vs);
+        let objective = Objective::new(&eval, &settings.objective);
+        let bounds = Bounds {
+            lower: vec![0.01; 4],
+            upper: vec![10.0; 4],
+        };
+        let point = [0.53, 1.95, 0.53, 1.95];
+        c.bench_function(&format!("objective_{metric}_vs_one_evaluation"), |b| {
+            b.iter(|| black_box(objective.value(black_box(&point))))
+        });
+        let mut group = c.benchmark_group(format!("objective_{metric}_vs"));
+        group.sample_size(20);
+        group.bench_function("certified_optimum", |b| {
+            b.iter(|| black_box(certified_optimum(&objective, &bounds, black_box(&point))))
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(benches, end_to_end, ablation, per_sample_metrics);
 criterion_main!(benches);
