@@ -203,8 +203,8 @@ impl SqliteStore {
         status: Status,
         error: Option<&JobError>,
     ) -> StoreResult<bool> {
-        let now = now_ms();
         let _turn = self.writes.lock().await;
+        let now = now_ms();
         let done = sqlx::query(
             "UPDATE jobs SET status = ?1, error = COALESCE(?2, error), finished_at = ?3, updated_at = ?3,
                     lease_owner = NULL, lease_expires_at = NULL
@@ -374,9 +374,9 @@ impl JobStore for SqliteStore {
         lease_ms: i64,
         max_running_per_tenant: i64,
     ) -> StoreResult<Option<Claim>> {
-        let now = now_ms();
         // One statement: the per-tenant count and the claim are atomic under the write lock.
         let _turn = self.writes.lock().await;
+        let now = now_ms();
         let row = sqlx::query_as::<_, ClaimRow>(
             "UPDATE jobs SET status = 'running', attempt = attempt + 1, lease_owner = ?1,
                     lease_expires_at = ?2, started_at = COALESCE(started_at, ?3), updated_at = ?3
@@ -397,8 +397,8 @@ impl JobStore for SqliteStore {
     }
 
     async fn heartbeat(&self, id: &str, attempt: i64, lease_ms: i64) -> StoreResult<Heartbeat> {
-        let now = now_ms();
         let _turn = self.writes.lock().await;
+        let now = now_ms();
         let row = sqlx::query(
             "UPDATE jobs SET lease_expires_at = ?1 WHERE id = ?2 AND attempt = ?3 AND status = 'running'
              RETURNING cancel_requested",
@@ -482,8 +482,8 @@ impl JobStore for SqliteStore {
     }
 
     async fn cancel(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
-        let now = now_ms();
         let turn = self.writes.lock().await;
+        let now = now_ms();
         sqlx::query(
             "UPDATE jobs SET
                  status = CASE WHEN status = 'queued' THEN 'cancelled' ELSE status END,
@@ -502,8 +502,8 @@ impl JobStore for SqliteStore {
     }
 
     async fn rescue_expired(&self, max_attempts: i64) -> StoreResult<u64> {
-        let now = now_ms();
         let _turn = self.writes.lock().await;
+        let now = now_ms();
         let failed = sqlx::query(
             "UPDATE jobs SET status = 'failed', error = ?1, finished_at = ?2, updated_at = ?2,
                     lease_owner = NULL, lease_expires_at = NULL
@@ -562,6 +562,100 @@ impl JobStore for SqliteStore {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::domain::{ErrorCode, JobKind};
+    use std::future::Future;
+
+    /// Runs `op` while another statement holds the write turn for 50 ms, and returns the
+    /// time the turn was handed over: every time `op` records must be at least that.
+    async fn behind_a_held_turn<F, Fut>(store: &Arc<SqliteStore>, op: F) -> i64
+    where
+        F: FnOnce(Arc<SqliteStore>) -> Fut,
+        Fut: Future<Output = ()> + Send + 'static,
+    {
+        let held = store.writes.clone().lock_owned().await;
+        let waiting = tokio::spawn(op(store.clone()));
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        let handed_over = now_ms();
+        drop(held);
+        waiting.await.unwrap();
+        handed_over
+    }
+
+    async fn times(store: &SqliteStore, id: &str) -> [Option<i64>; 4] {
+        let row = sqlx::query(
+            "SELECT created_at, started_at, lease_expires_at, finished_at FROM jobs WHERE id = ?",
+        )
+        .bind(id)
+        .fetch_one(&store.pool)
+        .await
+        .unwrap();
+        [
+            "created_at",
+            "started_at",
+            "lease_expires_at",
+            "finished_at",
+        ]
+        .map(|c| row.try_get::<Option<i64>, _>(c).unwrap())
+    }
+
+    fn job(id: &str) -> NewJob {
+        NewJob {
+            id: id.into(),
+            tenant: "t".into(),
+            kind: JobKind::Balance,
+            document: "{}".into(),
+            idempotency_key: None,
+            request_hash: id.into(),
+            name: None,
+        }
+    }
+
+    /// A statement that waited for its turn records the time it ran, not the time it began
+    /// to wait: a claim that waited behind a submission's commit cannot start the job
+    /// before it was created, and a heartbeat that waited keeps its whole lease.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn state_changes_are_timed_after_their_write_turn() {
+        let store = Arc::new(SqliteStore::connect("sqlite::memory:").await.unwrap());
+        const LEASE: i64 = 60_000;
+        for id in ["a", "b"] {
+            assert!(matches!(
+                store.insert(job(id), i64::MAX).await.unwrap(),
+                Inserted::Created(_)
+            ));
+        }
+
+        let claimed = behind_a_held_turn(&store, |s| async move {
+            let claim = s.claim_within("w", LEASE, 0).await.unwrap().unwrap();
+            assert_eq!((claim.id.as_str(), claim.attempt), ("a", 1));
+        })
+        .await;
+        let [created, started, lease, _] = times(&store, "a").await;
+        assert!(started.unwrap() >= claimed.max(created.unwrap()));
+        assert!(lease.unwrap() >= claimed + LEASE);
+
+        let beat = behind_a_held_turn(&store, |s| async move {
+            assert_eq!(s.heartbeat("a", 1, LEASE).await.unwrap(), Heartbeat::Held);
+        })
+        .await;
+        assert!(times(&store, "a").await[2].unwrap() >= beat + LEASE);
+
+        let failed = behind_a_held_turn(&store, |s| async move {
+            let error = JobError {
+                code: ErrorCode::Internal,
+                message: "test".into(),
+            };
+            assert!(s.fail("a", 1, &error).await.unwrap());
+        })
+        .await;
+        assert!(times(&store, "a").await[3].unwrap() >= failed);
+
+        let cancelled = behind_a_held_turn(&store, |s| async move {
+            let record = s.cancel("t", "b").await.unwrap().unwrap();
+            assert_eq!(record.status, Status::Cancelled);
+        })
+        .await;
+        assert!(times(&store, "b").await[3].unwrap() >= cancelled);
+    }
 
     #[test]
     fn results_round_trip_compressed_and_legacy_text_reads_as_is() {
