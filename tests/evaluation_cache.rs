@@ -245,4 +245,37 @@ fn the_key_follows_what_the_decomposition_reads() {
     let other = preset_with("/counterweights/0/min_kg", json!(0.5));
     let (a, b) = (Evaluations::new(&job), Evaluations::new(&other));
     assert!(*a.vs.decomposition == *b.vs.decomposition);
+
+    // A free placement's initial radius and angle are where its solver starts, not what
+    // its columns are: jobs that differ only there share the engine, and the
+    // decompositions are the same bit for bit. Freeing it changes the columns.
+    let free = |radius: f64, angle: f64| {
+        let mut doc: Value =
+            serde_json::from_str(dcr::input::presets::preset("paper").unwrap()).unwrap();
+        let cw = &mut doc["counterweights"][0];
+        for (field, value) in [
+            ("radius_min_mm", 50.0),
+            ("radius_max_mm", 200.0),
+            ("angle_min_deg", 90.0),
+            ("angle_max_deg", 270.0),
+            ("radius_mm", radius),
+            ("angle_deg", angle),
+        ] {
+            cw[field] = json!(value);
+        }
+        doc["sample_rate_hz"] = json!(10000);
+        dcr::kinds::accept(doc, &Limits::default())
+            .expect("a valid free placement")
+            .validated
+            .job
+    };
+    let (start, elsewhere) = (free(100.0, 180.0), free(150.0, 200.0));
+    assert_eq!(key_of(&start), key_of(&elsewhere));
+    assert_ne!(key_of(&start), base);
+    let (a, b) = (Evaluations::new(&start), Evaluations::new(&elsewhere));
+    assert!(*a.vs.decomposition == *b.vs.decomposition);
+    assert_ne!(
+        a.vs.decomposition.counterweights(),
+        Evaluations::new(&job).vs.decomposition.counterweights()
+    );
 }

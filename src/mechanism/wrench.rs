@@ -480,11 +480,13 @@ impl Decomposition {
     }
 
     /// What [`Decomposition::compute`] reads of its inputs, as text that differs whenever
-    /// they differ: the whole mechanism, each counterweight's mechanism, link, body-frame
-    /// position and whether its placement is free (not its name, mass or mass bounds),
-    /// the centre of gravity, the profile and the sample rate. `{:?}` prints every field
-    /// of the derived `Debug` impls, and each `f64` as the shortest text that reads back
-    /// to it, so two inputs share a key only when `compute` would read the same numbers.
+    /// they differ: the whole mechanism, each counterweight's mechanism, link, whether its
+    /// placement is free and, when it is fixed, its body-frame position (a free placement's
+    /// columns are a unit mass at the link's origin and unit arms, whatever its initial
+    /// position; nor are names, masses or bounds read), the centre of gravity, the profile
+    /// and the sample rate. `{:?}` prints every field of the derived `Debug` impls, and
+    /// each `f64` as the shortest text that reads back to it, so two inputs share a key
+    /// only when `compute` would read the same numbers.
     pub fn key(
         mechanism: &Mechanism,
         counterweights: &[Counterweight],
@@ -494,7 +496,10 @@ impl Decomposition {
     ) -> String {
         let geometry: Vec<_> = counterweights
             .iter()
-            .map(|c| (c.mechanism, c.link, c.position, c.placement.is_free()))
+            .map(|c| {
+                let free = c.placement.is_free();
+                (c.mechanism, c.link, free, (!free).then_some(c.position))
+            })
             .collect();
         format!("{mechanism:?}|{geometry:?}|{cog:?}|{profile:?}|{sample_rate:?}")
     }
