@@ -602,7 +602,7 @@ mod tests {
         NewJob {
             id: id.into(),
             tenant: "t".into(),
-            kind: JobKind::Balance,
+            kind: JobKind::ALL[0],
             document: "{}".into(),
             idempotency_key: None,
             request_hash: id.into(),
