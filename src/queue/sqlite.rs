@@ -612,12 +612,13 @@ mod tests {
 
     /// A statement that waited for its turn records the time it ran, not the time it began
     /// to wait: a claim that waited behind a submission's commit cannot start the job
-    /// before it was created, and a heartbeat that waited keeps its whole lease.
+    /// before it was created, a heartbeat that waited keeps its whole lease, and a failure,
+    /// a cancellation or a rescue is timed when it happened.
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn state_changes_are_timed_after_their_write_turn() {
         let store = Arc::new(SqliteStore::connect("sqlite::memory:").await.unwrap());
         const LEASE: i64 = 60_000;
-        for id in ["a", "b"] {
+        for id in ["a", "b", "c"] {
             assert!(matches!(
                 store.insert(job(id), i64::MAX).await.unwrap(),
                 Inserted::Created(_)
@@ -655,6 +656,20 @@ mod tests {
         })
         .await;
         assert!(times(&store, "b").await[3].unwrap() >= cancelled);
+
+        // A lease that has run out, on the last allowed attempt: the rescue fails the job.
+        let claim = store.claim_within("w", 1, 0).await.unwrap().unwrap();
+        assert_eq!((claim.id.as_str(), claim.attempt), ("c", 1));
+        tokio::time::sleep(Duration::from_millis(5)).await;
+        let rescued = behind_a_held_turn(&store, |s| async move {
+            assert_eq!(s.rescue_expired(1).await.unwrap(), 1);
+        })
+        .await;
+        assert_eq!(
+            store.get("t", "c").await.unwrap().unwrap().status,
+            Status::Failed
+        );
+        assert!(times(&store, "c").await[3].unwrap() >= rescued);
     }
 
     #[test]
