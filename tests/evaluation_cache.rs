@@ -180,16 +180,23 @@ fn the_least_recently_used_goes_first_and_a_large_entry_is_not_kept() {
     assert_eq!(cache::usage().bytes, 0);
 }
 
-/// The preset with the value at `pointer` replaced, accepted.
-fn preset_with(pointer: &str, value: Value) -> dcr::domain::Job {
+/// The preset as `edit` changes it (`what` names the change), accepted.
+fn preset_edited(what: &str, edit: impl FnOnce(&mut Value)) -> dcr::domain::Job {
     let mut doc: Value =
         serde_json::from_str(dcr::input::presets::preset("paper").expect("the preset")).unwrap();
-    *doc.pointer_mut(pointer)
-        .unwrap_or_else(|| panic!("{pointer} in the preset")) = value;
+    edit(&mut doc);
     dcr::kinds::accept(doc, &Limits::default())
-        .unwrap_or_else(|e| panic!("{pointer}: a valid job: {e}"))
+        .unwrap_or_else(|e| panic!("{what}: a valid job: {e}"))
         .validated
         .job
+}
+
+/// The preset with the value at `pointer` replaced, accepted.
+fn preset_with(pointer: &str, value: Value) -> dcr::domain::Job {
+    preset_edited(pointer, |doc| {
+        *doc.pointer_mut(pointer)
+            .unwrap_or_else(|| panic!("{pointer} in the preset")) = value;
+    })
 }
 
 fn key_of(job: &dcr::domain::Job) -> String {
@@ -245,37 +252,31 @@ fn the_key_follows_what_the_decomposition_reads() {
     let other = preset_with("/counterweights/0/min_kg", json!(0.5));
     let (a, b) = (Evaluations::new(&job), Evaluations::new(&other));
     assert!(*a.vs.decomposition == *b.vs.decomposition);
+    let fixed_columns = a.vs.decomposition.counterweights();
 
     // A free placement's initial radius and angle are where its solver starts, not what
     // its columns are: jobs that differ only there share the engine, and the
     // decompositions are the same bit for bit. Freeing it changes the columns.
     let free = |radius: f64, angle: f64| {
-        let mut doc: Value =
-            serde_json::from_str(dcr::input::presets::preset("paper").unwrap()).unwrap();
-        let cw = &mut doc["counterweights"][0];
-        for (field, value) in [
-            ("radius_min_mm", 50.0),
-            ("radius_max_mm", 200.0),
-            ("angle_min_deg", 90.0),
-            ("angle_max_deg", 270.0),
-            ("radius_mm", radius),
-            ("angle_deg", angle),
-        ] {
-            cw[field] = json!(value);
-        }
-        doc["sample_rate_hz"] = json!(10000);
-        dcr::kinds::accept(doc, &Limits::default())
-            .expect("a valid free placement")
-            .validated
-            .job
+        preset_edited("a free placement", |doc| {
+            let cw = &mut doc["counterweights"][0];
+            for (field, value) in [
+                ("radius_min_mm", 50.0),
+                ("radius_max_mm", 200.0),
+                ("angle_min_deg", 90.0),
+                ("angle_max_deg", 270.0),
+                ("radius_mm", radius),
+                ("angle_deg", angle),
+            ] {
+                cw[field] = json!(value);
+            }
+            doc["sample_rate_hz"] = json!(10000);
+        })
     };
     let (start, elsewhere) = (free(100.0, 180.0), free(150.0, 200.0));
     assert_eq!(key_of(&start), key_of(&elsewhere));
     assert_ne!(key_of(&start), base);
     let (a, b) = (Evaluations::new(&start), Evaluations::new(&elsewhere));
     assert!(*a.vs.decomposition == *b.vs.decomposition);
-    assert_ne!(
-        a.vs.decomposition.counterweights(),
-        Evaluations::new(&job).vs.decomposition.counterweights()
-    );
+    assert_ne!(a.vs.decomposition.counterweights(), fixed_columns);
 }
