@@ -532,6 +532,36 @@ fn model(
     out
 }
 
+/// The Newton step −H⁻¹g on the `free` variables: H restricted to them, factored by
+/// Cholesky, undamped first and then with damping 10^(`first_power` + k) times H's
+/// largest diagonal entry for k = 1 … `attempts` − 1, until a factor exists; a gradient
+/// step scaled by that entry when none does.
+pub(crate) fn newton_step(
+    hess: &DMatrix<f64>,
+    grad: &DVector<f64>,
+    free: &[usize],
+    attempts: i32,
+    first_power: i32,
+) -> DVector<f64> {
+    let hf = DMatrix::from_fn(free.len(), free.len(), |a, b| hess[(free[a], free[b])]);
+    let gf = DVector::from_fn(free.len(), |a, _| grad[free[a]]);
+    let scale = hf.diagonal().amax().max(1e-300);
+    (0..attempts)
+        .find_map(|k| {
+            let damping = if k == 0 {
+                0.0
+            } else {
+                scale * 10f64.powi(first_power + k)
+            };
+            let mut h = hf.clone();
+            for d in 0..free.len() {
+                h[(d, d)] += damping;
+            }
+            h.cholesky().map(|c| -c.solve(&gf))
+        })
+        .unwrap_or_else(|| -&gf / scale)
+}
+
 /// Projected Newton on the smoothed objective from `start`, at most `max_iters` steps.
 fn projected_newton(
     obj: &Objective,
@@ -560,23 +590,7 @@ fn projected_newton(
         if free.is_empty() {
             break;
         }
-        let hf = DMatrix::from_fn(free.len(), free.len(), |a, b| m.hess[(free[a], free[b])]);
-        let gf = DVector::from_fn(free.len(), |a, _| m.grad[free[a]]);
-        let scale = hf.diagonal().amax().max(1e-300);
-        let step = (0..8)
-            .find_map(|k| {
-                let damping = if k == 0 {
-                    0.0
-                } else {
-                    scale * 10f64.powi(k - 12)
-                };
-                let mut h = hf.clone();
-                for d in 0..free.len() {
-                    h[(d, d)] += damping;
-                }
-                h.cholesky().map(|c| -c.solve(&gf))
-            })
-            .unwrap_or_else(|| -&gf / scale);
+        let step = newton_step(&m.hess, &m.grad, &free, 8, -12);
         // Armijo search along the projection arc.
         let mut t = 1.0;
         let mut accepted = None;

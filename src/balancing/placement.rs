@@ -4,7 +4,7 @@
 //! so an objective evaluation stays O(columns²) on the precomputed forms for any mix of
 //! fixed and free placements.
 
-use super::certify::Bounds;
+use super::certify::{Bounds, newton_step};
 use super::objective::Objective;
 use super::solvers::{Cost, MAX_VARIABLES};
 use crate::domain::Counterweight;
@@ -271,23 +271,7 @@ pub fn polish(objective: &Objective, space: &DesignSpace, start: &[f64]) -> Vec<
             if free.is_empty() {
                 break;
             }
-            let hf = DMatrix::from_fn(free.len(), free.len(), |a, b| hess[(free[a], free[b])]);
-            let gf = DVector::from_fn(free.len(), |a, _| grad[free[a]]);
-            let top = hf.diagonal().amax().max(1e-300);
-            let step = (0..10)
-                .find_map(|k| {
-                    let damping = if k == 0 {
-                        0.0
-                    } else {
-                        top * 10f64.powi(k - 14)
-                    };
-                    let mut h = hf.clone();
-                    for d in 0..free.len() {
-                        h[(d, d)] += damping;
-                    }
-                    h.cholesky().map(|c| -c.solve(&gf))
-                })
-                .unwrap_or_else(|| -&gf / top);
+            let step = newton_step(&hess, &grad, &free, 10, -14);
             let mut t = 1.0;
             let mut accepted = None;
             for _ in 0..50 {
