@@ -237,11 +237,9 @@ fn bad_analysis_input_names_the_field() {
     );
 }
 
-/// As before f6e2889: an unknown participation output is named at its own pointer, with
-/// the other violations of the section. Since `participation_output` became an enum the
-/// whole `analysis` toggle fails to deserialise: one violation at `/analysis` ("data did
-/// not match any variant of untagged enum Toggle") hides every other. Reported to the
-/// owner of src/; un-ignore once fixed.
+/// An unknown participation output is named at its own pointer, with the other
+/// violations of the section (not one violation at `/analysis` that hides the rest, as
+/// when the enum failed the whole `analysis` toggle's deserialisation).
 #[test]
 fn an_unknown_participation_output_is_named_with_the_other_violations() {
     let err = rejected(json!({"analysis": {

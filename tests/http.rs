@@ -173,10 +173,8 @@ async fn bad_input_gets_a_problem_naming_the_field_and_never_5xx() {
     s.shutdown().await;
 }
 
-/// As before f6e2889: a document with an unknown link *and* other violations gets
-/// all of them listed. Since the wire type's `link` became an enum, the unknown link
-/// is a deserialisation error that hides every other violation (only
-/// `/counterweights/0/link` is listed). Reported to the owner of src/; un-ignore once fixed.
+/// A document with an unknown link *and* other violations gets all of them listed (the
+/// unknown link does not hide the rest, as a deserialisation error of its enum would).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_unknown_link_is_listed_with_every_other_violation() {
     let s = app(|_| {}).await;
@@ -653,10 +651,7 @@ fn the_committed_openapi_is_current() {
 }
 
 /// A finished job's progress shows the phase of its status (`cancelled`, `failed`), as its
-/// last event does. The store keeps the last `optimise` progress of a job stopped while
-/// optimising (`fail`, `mark_cancelled` and `release` leave `progress` as it was), so the
-/// record of a cancelled or timed-out job says `phase: optimise`. Reported to the owner of
-/// src/; un-ignore once fixed.
+/// last event does, not the last `optimise` progress of a job stopped while optimising.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_stopped_while_optimising_shows_its_final_phase() {
     let s = app(|c| {

@@ -174,10 +174,9 @@ fn counterweights_name_a_known_link_and_mechanism() {
     assert_violation(&err, "/counterweights/0/link", "piston");
 }
 
-/// As before f6e2889: an unknown link is reported with the other violations of the
-/// document, as "unknown link 'piston'". Since the wire type's `link` is an enum, it is a
-/// deserialisation error ("unknown variant `piston`, expected one of …") and the only
-/// violation reported. Reported to the owner of src/; un-ignore once fixed.
+/// An unknown link is reported with the other violations of the document, as "unknown
+/// link 'piston'" (not as a deserialisation error of the enum that is the only violation
+/// reported).
 #[test]
 fn an_unknown_link_is_reported_with_the_other_violations() {
     let err = check(json!({"counterweights": [
