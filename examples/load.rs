@@ -1,7 +1,7 @@
 //! Load generator for `dcr serve` on loopback (the service issue's speed figures).
 //!
 //!   cargo run --release --example load -- URL[,URL…] [RATE_PER_S] [DURATION_S] [CONCURRENCY]
-//!       [MAX_POINTS] [SAMPLE_RATE_HZ] [distinct]
+//!       [MAX_POINTS] [SAMPLE_RATE_HZ] [distinct] [no-traces]
 //!
 //! Several comma-separated URLs (nodes sharing one database) are used round-robin.
 //! Phase 1, unloaded: 30 sequential POST → `GET ?wait_s` → result round trips of the
@@ -14,7 +14,8 @@
 //! the claim latency (created → started) of the submitted jobs. With `distinct`, each job
 //! of phase 2 moves the block's centre of gravity by its own micrometre, so no two share
 //! an engine and none finds its decomposition in the server's evaluation cache (the
-//! arithmetic per job is the same). Requests
+//! arithmetic per job is the same). With `no-traces`, every job says `traces: false`.
+//! Requests
 //! are bounded in count and time; it stops by itself.
 
 use serde_json::{Value, json};
@@ -85,8 +86,9 @@ async fn main() {
     // Phase 1: unloaded round trips.
     let max_points: usize = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(500);
     let sample_rate: f64 = args.get(6).and_then(|s| s.parse().ok()).unwrap_or(10_000.0);
-    let distinct = args.get(7).is_some_and(|a| a == "distinct");
-    let job = json!({"preset": "paper", "balance": {"mode": "vs", "solver": "nelder_mead"}, "analysis": false, "max_points": max_points, "sample_rate_hz": sample_rate});
+    let flag = |name: &str| args.iter().skip(7).any(|a| a == name);
+    let distinct = flag("distinct");
+    let job = json!({"preset": "paper", "balance": {"mode": "vs", "solver": "nelder_mead"}, "analysis": false, "max_points": max_points, "sample_rate_hz": sample_rate, "traces": !flag("no-traces")});
     let mut round_trips = Vec::new();
     for _ in 0..30 {
         let t = Instant::now();

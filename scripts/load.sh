@@ -21,6 +21,8 @@ Usage: scripts/load.sh [options]
   --concurrency C    client tasks submitting (default 16)
   --max-points P     max_points of the submitted job (default 500)
   --sample-rate HZ   sample_rate_hz of the submitted job (default 10000)
+  --no-traces        submit the job with `traces: false` (no shaking-wrench traces in
+                     its result)
   --distinct         give every sustained-phase job its own engine (the block's centre of
                      gravity moved by a micrometre each), so none finds its decomposition in
                      the server's evaluation cache
@@ -41,6 +43,7 @@ concurrency=16
 max_points=500
 sample_rate=10000
 distinct=
+no_traces=
 bin=
 while [ $# -gt 0 ]; do
     case $1 in
@@ -53,6 +56,7 @@ while [ $# -gt 0 ]; do
         --max-points) max_points=$2; shift 2 ;;
         --sample-rate) sample_rate=$2; shift 2 ;;
         --distinct) distinct=distinct; shift ;;
+        --no-traces) no_traces=no-traces; shift ;;
         -h | --help) usage; exit 0 ;;
         *) echo "unknown argument: $1" >&2; usage >&2; exit 2 ;;
     esac
@@ -79,8 +83,8 @@ if [ -z "$url" ]; then
 else
     echo "server: $url"
 fi
-echo "load: $rate jobs/s for $duration s from $concurrency clients (max_points $max_points, sample rate $sample_rate Hz${distinct:+, a distinct engine per job})"
-"$target/release/examples/load" "$url" "$rate" "$duration" "$concurrency" "$max_points" "$sample_rate" $distinct
+echo "load: $rate jobs/s for $duration s from $concurrency clients (max_points $max_points, sample rate $sample_rate Hz${distinct:+, a distinct engine per job}${no_traces:+, traces: false})"
+"$target/release/examples/load" "$url" "$rate" "$duration" "$concurrency" "$max_points" "$sample_rate" $distinct $no_traces
 if [ -n "${cpu_before:-}" ]; then
     # utime + stime of the server, in clock ticks, over the measurement.
     cpu_after=$(awk '{print $14 + $15}' "/proc/$server/stat")

@@ -89,3 +89,41 @@ fn invalid_input_exits_non_zero_with_every_error_on_stderr() {
     let out = dcr(&["preset", "other"], None);
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// `traces: false` leaves out the shaking-wrench traces and nothing else: every other
+/// figure is the default run's, and the result's size estimate drops with them but still
+/// holds the document.
+#[test]
+fn run_without_traces_prints_the_same_result_less_its_traces() {
+    let run = |extra: &str| {
+        let job = format!(r#"{{"preset": "paper", "analysis": false{extra}}}"#);
+        let out = dcr(&["run", "-"], Some(&job));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let estimate = dcr::kinds::accept_text(&job, &dcr::domain::Limits::default())
+            .expect("a valid job")
+            .cost()
+            .result_bytes;
+        let mut result: Value = serde_json::from_slice(&out.stdout).unwrap();
+        result["balance"]["solver"]
+            .as_object_mut()
+            .unwrap()
+            .remove("elapsed_ms");
+        (result, out.stdout.len() as u64, estimate)
+    };
+    let (mut with, with_bytes, with_estimate) = run("");
+    let (without, without_bytes, without_estimate) = run(r#", "traces": false"#);
+    assert!(without.get("traces").is_none(), "{without}");
+    assert!(with["traces"]["vs"]["time_s"].as_array().unwrap().len() > 100);
+    with.as_object_mut().unwrap().remove("traces");
+    assert_eq!(with, without);
+    assert!(
+        without_bytes * 10 < with_bytes,
+        "{without_bytes} of {with_bytes} bytes"
+    );
+    assert!(without_bytes <= without_estimate && with_bytes <= with_estimate);
+    assert!(without_estimate < with_estimate);
+}

@@ -671,6 +671,28 @@ async fn unknown_plots_missing_data_bad_parameters_and_unfinished_jobs_are_probl
     let at_bounds = get(&http, &format!("{base}/forces.svg?width=200&height=4000")).await;
     assert_eq!(at_bounds.status, 200, "the bounds are inclusive");
 
+    // Without the traces (`traces: false`), no wrench plots: listed or drawn.
+    let bare = http
+        .submit(
+            &json!({"preset": "paper", "analysis": false, "sample_rate_hz": 2000, "traces": false}),
+        )
+        .await;
+    assert_eq!(
+        http.wait_until_finished(&bare, WITHIN).await["status"],
+        json!("succeeded")
+    );
+    let list = get(&http, &format!("/v1/jobs/{bare}/plots")).await;
+    assert_eq!(names(&list.json()), ["convergence"]);
+    for name in ["forces", "moments"] {
+        let body = problem(
+            &get(&http, &format!("/v1/jobs/{bare}/plots/{name}.svg")).await,
+            404,
+            name,
+        );
+        let detail = body["detail"].as_str().unwrap();
+        assert!(detail.contains("traces: false"), "{name}: {detail}");
+    }
+
     // Unknown job.
     let ghost = "00000000-0000-0000-0000-000000000000";
     problem(

@@ -46,6 +46,7 @@ const DEFAULTS = {
   },
   analysis: Object.fromEntries(ANALYSES.map((a) => [a, true])),
   max_points: 500,
+  traces: true,
   // The portal's own choice (dcr's default is false): the plots then draw every series
   // decimated by its extremes, so no peak is stepped over.
   trace_extrema: true,
@@ -181,7 +182,7 @@ function pretty(value, indent = '') {
 // ---------------------------------------------------------------- the form
 
 /** Top-level members in reading order: what the form edits first, the model last. */
-const ORDER = ['name', 'kind', 'balance', 'tradeoff', 'mounts_design', 'speeds', 'analysis', 'sample_rate_hz', 'max_points', 'trace_extrema', 'counterweights', 'mechanism', 'engine'];
+const ORDER = ['name', 'kind', 'balance', 'tradeoff', 'mounts_design', 'speeds', 'analysis', 'sample_rate_hz', 'max_points', 'traces', 'trace_extrema', 'counterweights', 'mechanism', 'engine'];
 
 function ordered(object, keys) {
   const rank = (k) => (keys.includes(k) ? keys.indexOf(k) : keys.length);
@@ -227,7 +228,8 @@ function fieldValue(el) {
 function showField(el, value) {
   switch (el.dataset.kind) {
     case 'boolean':
-      el.checked = value === true;
+      // An absent member shows dcr's default for it (`data-default="true"` where that is on).
+      el.checked = value === undefined ? el.dataset.default === 'true' : value === true;
       break;
     case 'toggle':
       el.checked = value !== false && state.doc.analysis !== false;

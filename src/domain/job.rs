@@ -63,6 +63,8 @@ pub struct Job {
     pub analysis: AnalysisSettings,
     /// Every trace series in the result is decimated to at most this many points.
     pub max_points: usize,
+    /// The shaking-wrench traces (Figs. 3–4) are in the result.
+    pub traces: bool,
     /// Traces also carry each series decimated by its extremes.
     pub trace_extrema: bool,
 }

@@ -46,6 +46,13 @@ pub struct JobDocument {
     #[serde(default = "default_max_points")]
     #[schema(schema_with = crate::input::ranges::integers::max_points)]
     pub max_points: usize,
+    /// `false` leaves the shaking-wrench traces (the result's `traces`, Figs. 3–4, and
+    /// their `forces` and `moments` plots) out of the result; every other section is the
+    /// same, number for number. A balance job's result then shrinks from about 300 KB to
+    /// about 14 KB and costs the service about half the CPU. The response's traces follow
+    /// the response analysis. Default `true`.
+    #[serde(default = "yes")]
+    pub traces: bool,
     /// `true` adds to every trace its series decimated by their extremes (`extrema`: per
     /// series the least and greatest sample of each of max_points/2 buckets, at their own
     /// times), so a plot keeps every peak the stride of `time_s` steps over. About three

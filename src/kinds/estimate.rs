@@ -48,10 +48,14 @@ pub fn result_bytes(job: &AcceptedJob) -> u64 {
         } else {
             0
         };
-    let mut numbers: u64 = [Profile::Vs, Profile::Cs]
-        .iter()
-        .map(|&p| series * decimated(j.profile(p).sample_count(rate), points))
-        .sum();
+    let mut numbers: u64 = if j.traces {
+        [Profile::Vs, Profile::Cs]
+            .iter()
+            .map(|&p| series * decimated(j.profile(p).sample_count(rate), points))
+            .sum()
+    } else {
+        0
+    };
     if let Some(frf) = &j.analysis.frf {
         let per_point = FRF_NUMBERS_PER_POINT
             + if frf.full_matrix {

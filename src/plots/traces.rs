@@ -46,8 +46,13 @@ pub fn profile_traces(data: &ResultDocument, profile: Profile) -> Result<&Traces
         .filter(|t| !t.time_s.is_empty())
         .ok_or_else(|| {
             PlotError::Missing(format!(
-                "the result has no shaking-wrench traces for the {} profile",
-                profile.as_str()
+                "the result has no shaking-wrench traces for the {} profile{}",
+                profile.as_str(),
+                if data.traces.is_none() {
+                    " (the job was run with `traces: false`, or its kind has none)"
+                } else {
+                    ""
+                }
             ))
         })
 }

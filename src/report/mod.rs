@@ -191,9 +191,9 @@ impl ResultDocument {
             ),
             profiles: Some(evals.map(ProfileInfo::of)),
             rms: Some(evals.map(|e| rms_table(&e.unbalanced(), &e.rms(coefficients)))),
-            traces: Some(
-                evals.map(|e| wrench::traces(e, coefficients, job.max_points, job.trace_extrema)),
-            ),
+            traces: job.traces.then(|| {
+                evals.map(|e| wrench::traces(e, coefficients, job.max_points, job.trace_extrema))
+            }),
             ..ResultDocument::empty(kind)
         }
     }

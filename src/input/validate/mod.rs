@@ -110,6 +110,7 @@ pub fn validate(doc: &JobDocument, limits: &Limits) -> Result<Validated, Validat
             cs,
             analysis,
             max_points: doc.max_points,
+            traces: doc.traces,
             trace_extrema: doc.trace_extrema,
         },
         balance,
