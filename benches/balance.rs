@@ -39,16 +39,27 @@ fn end_to_end(c: &mut Criterion) {
         });
     }
     // The same Nelder–Mead job as `dcr serve` runs it for an engine a recent job used:
-    // the decomposition and its QR forms come from the evaluation cache.
-    let text = r#"{"preset": "paper", "analysis": false, "balance": {"mode": "vs"}}"#;
+    // the decomposition and its QR forms come from the evaluation cache; with and
+    // without the traces (what they cost: their decimation and their JSON).
     dcr::mechanism::cache::set_capacity(64 << 20);
-    c.bench_function("balance_job_vs_nelder_mead_engine_cached", |b| {
-        b.iter(|| {
-            let job = accept_text(black_box(text), &Limits::default()).unwrap();
-            let doc = job.run(&Control::default()).unwrap();
-            black_box(serde_json::to_string(&doc).unwrap())
-        })
-    });
+    for (name, text) in [
+        (
+            "balance_job_vs_nelder_mead_engine_cached",
+            r#"{"preset": "paper", "analysis": false, "balance": {"mode": "vs"}}"#,
+        ),
+        (
+            "balance_job_vs_nelder_mead_engine_cached_without_traces",
+            r#"{"preset": "paper", "analysis": false, "balance": {"mode": "vs"}, "traces": false}"#,
+        ),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let job = accept_text(black_box(text), &Limits::default()).unwrap();
+                let doc = job.run(&Control::default()).unwrap();
+                black_box(serde_json::to_string(&doc).unwrap())
+            })
+        });
+    }
     dcr::mechanism::cache::set_capacity(0);
 }
 
