@@ -15,8 +15,7 @@
 //! of phase 2 moves the block's centre of gravity by its own micrometre, so no two share
 //! an engine and none finds its decomposition in the server's evaluation cache (the
 //! arithmetic per job is the same). With `no-traces`, every job says `traces: false`.
-//! Requests
-//! are bounded in count and time; it stops by itself.
+//! Requests are bounded in count and time; it stops by itself.
 
 use serde_json::{Value, json};
 use std::sync::Arc;

@@ -49,7 +49,7 @@ pub struct JobDocument {
     /// `false` leaves the shaking-wrench traces (the result's `traces`, Figs. 3–4, and
     /// their `forces` and `moments` plots) out of the result; every other section is the
     /// same, number for number. A balance job's result then shrinks from about 300 KB to
-    /// about 14 KB and costs the service about half the CPU. The response's traces follow
+    /// about 12 KB and costs the service about half the CPU. The response's traces follow
     /// the response analysis. Default `true`.
     #[serde(default = "yes")]
     pub traces: bool,
