@@ -95,36 +95,58 @@ async fn finished_here(server: &Server) -> u64 {
         .unwrap_or(0)
 }
 
-/// Submits `documents[i % len]` `n` times, round-robin over `nodes`, from 16 tasks.
+/// Submits `documents[i % len]` `n` times, round-robin over `nodes`, from 16 tasks, as a
+/// careful client does: each submission under an idempotency key of its own, and a 503
+/// (the store did not answer in time; "retry later") sent again after its `Retry-After`,
+/// a bounded number of times. The key makes a retry safe even when the first try was
+/// stored after all. The accepted ids, and how many retries it took.
 async fn submit_round_robin(
     nodes: &[&Server],
     documents: &[&'static str],
     n: usize,
-) -> Vec<String> {
+) -> (Vec<String>, usize) {
+    const TRIES: usize = 10;
     let clients: Vec<_> = nodes.iter().map(|s| s.http).collect();
     let tasks: Vec<_> = (0..16)
         .map(|t| {
             let clients = clients.clone();
             let documents = documents.to_vec();
             tokio::spawn(async move {
-                let mut ids = Vec::new();
+                let (mut ids, mut retries) = (Vec::new(), 0);
                 for i in (t..n).step_by(16) {
-                    let r = clients[i % clients.len()]
-                        .post_json("/v1/jobs", &[], documents[i % documents.len()])
-                        .await
-                        .expect("POST /v1/jobs");
-                    assert_eq!(r.status, 202, "{}", r.text());
+                    let key = format!("submission-{i}");
+                    let mut tries = 0;
+                    let r = loop {
+                        tries += 1;
+                        let r = clients[(i + tries - 1) % clients.len()]
+                            .post_json(
+                                "/v1/jobs",
+                                &[("idempotency-key", &key)],
+                                documents[i % documents.len()],
+                            )
+                            .await
+                            .expect("POST /v1/jobs");
+                        if r.status != 503 || tries == TRIES {
+                            break r;
+                        }
+                        retries += 1;
+                        let wait: u64 = r.header("retry-after").unwrap().parse().unwrap();
+                        tokio::time::sleep(Duration::from_secs(wait.min(5))).await;
+                    };
+                    assert_eq!(r.status, 202, "after {tries} tries: {}", r.text());
                     ids.push(r.json()["id"].as_str().unwrap().to_string());
                 }
-                ids
+                (ids, retries)
             })
         })
         .collect();
-    let mut ids = Vec::with_capacity(n);
+    let (mut ids, mut retries) = (Vec::with_capacity(n), 0);
     for t in tasks {
-        ids.extend(t.await.unwrap());
+        let (some, r) = t.await.unwrap();
+        ids.extend(some);
+        retries += r;
     }
-    ids
+    (ids, retries)
 }
 
 async fn start_nodes(dir: &TempDir, schema: &PgSchema, names: &[&str]) -> Vec<Server> {
@@ -146,7 +168,7 @@ async fn three_nodes_share_a_thousand_jobs() {
     let nodes = start_nodes(&dir, &schema, &["n0", "n1", "n2"]).await;
     let db = pool(&schema).await;
     let started = Instant::now();
-    let ids = submit_round_robin(&nodes.iter().collect::<Vec<_>>(), &[FAST], 1000).await;
+    let (ids, retries) = submit_round_robin(&nodes.iter().collect::<Vec<_>>(), &[FAST], 1000).await;
     let counts = drained(&db, 1000, Duration::from_secs(180)).await;
     let elapsed = started.elapsed();
     assert_eq!(counts.get("succeeded"), Some(&1000), "{counts:?}");
@@ -157,7 +179,7 @@ async fn three_nodes_share_a_thousand_jobs() {
         shares.push(finished_here(n).await);
     }
     eprintln!(
-        "1000 jobs on 3 nodes in {:.1} s; finished per node: {shares:?}",
+        "1000 jobs on 3 nodes in {:.1} s ({retries} retries after a 503); finished per node: {shares:?}",
         elapsed.as_secs_f64()
     );
     assert_eq!(shares.iter().sum::<u64>(), 1000, "{shares:?}");
@@ -192,7 +214,9 @@ async fn a_killed_node_loses_no_job() {
     let (dir, schema) = (TempDir::new("cluster-kill"), PgSchema::new().await);
     let mut nodes = start_nodes(&dir, &schema, &["n0", "n1", "n2"]).await;
     let db = pool(&schema).await;
-    let ids = submit_round_robin(&nodes.iter().collect::<Vec<_>>(), &[SLOW, FAST, FAST], 300).await;
+    let (ids, retries) =
+        submit_round_robin(&nodes.iter().collect::<Vec<_>>(), &[SLOW, FAST, FAST], 300).await;
+    eprintln!("300 jobs submitted to 3 nodes, {retries} retries after a 503");
     // Kill n1 once the run is under way and its workers hold jobs.
     let deadline = Instant::now() + Duration::from_secs(60);
     loop {

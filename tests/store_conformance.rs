@@ -73,6 +73,7 @@ conformance!(
     pruning_keeps_unfinished_jobs,
     nodes_share_one_queue,
     documents_are_kept_per_tenant,
+    submissions_share_group_commits,
 );
 
 fn new_job(id: &str, tenant: &str) -> NewJob {
@@ -618,12 +619,12 @@ async fn documents_are_kept_per_tenant(backend: &Backend) {
     );
 }
 
-/// SQLite: submissions that arrive while one commits share its successor's transaction and
-/// fsync (a group commit), and every one of them is stored and answered as created.
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn sqlite_submissions_share_group_commits() {
-    let dir = TempDir::new("group-commit");
-    let store = Arc::new(SqliteStore::connect(&dir.database_url()).await.unwrap());
+/// Submissions that arrive while one commits share its successor's transaction (a group
+/// commit: one WAL flush, and on PostgreSQL one pass through the cross-node insert lock),
+/// and every one of them is stored and answered as created.
+async fn submissions_share_group_commits(backend: &Backend) {
+    let store = backend.open().await;
+    assert_eq!(store.submission_transactions(), Some(0));
     let n = 64;
     let tasks: Vec<_> = (0..n)
         .map(|i| {
@@ -637,17 +638,17 @@ async fn sqlite_submissions_share_group_commits() {
             other => panic!("not created: {other:?}"),
         }
     }
-    let commits = store.submit_commits();
+    let commits = store.submission_transactions().unwrap();
     assert!(
         (1..n as u64).contains(&commits),
         "{n} concurrent submissions took {commits} commits"
     );
-    // Stored: a store opened afresh on the file sees every one.
+    // Stored: another store on the same database sees every one.
     drop(store);
-    let reopened = SqliteStore::connect(&dir.database_url()).await.unwrap();
+    let other = backend.open().await;
     for i in 0..n {
         let id = format!("g{i}");
-        assert!(reopened.get("t", &id).await.unwrap().is_some(), "{id}");
+        assert!(other.get("t", &id).await.unwrap().is_some(), "{id}");
     }
     // The queue-depth check inside a group commit sees the submissions before it:
     // `concurrent_inserts_respect_the_queue_depth` above.

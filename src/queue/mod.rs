@@ -3,6 +3,7 @@
 //! [`crate::kinds`].
 
 pub mod bounded;
+mod group;
 pub mod model;
 pub mod postgres;
 mod row;

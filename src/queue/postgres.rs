@@ -5,13 +5,15 @@
 //! - claims take the oldest queued row with `FOR UPDATE SKIP LOCKED`, so nodes claiming
 //!   at once never wait on each other or take the same job;
 //! - inserts hold a transaction-scoped advisory lock, so the queue-depth check and the
-//!   insert stay atomic across nodes;
+//!   insert stay atomic across nodes; submissions arriving together on a node share one
+//!   transaction (a group commit), so they pass through that lock and the WAL flush once;
 //! - each change is announced with `NOTIFY` on a channel named after the schema, and each
 //!   node `LISTEN`s: idle workers wake at once, a cancel reaches the node running the job,
 //!   long-polls and event streams wake. Polling stays as the fallback for a lost
 //!   notification.
 //! - migrations run under sqlx's advisory lock, so nodes starting together are safe.
 
+use super::group::{Batch, GroupCommit, Pending};
 use super::model::*;
 use super::row::{
     ClaimRow, JobRow, KeyedRow, lease_expired_error, like_pattern, now_ms, page, record_columns,
@@ -36,6 +38,8 @@ pub struct PgStore {
     channel: String,
     signals: broadcast::Sender<Signal>,
     listener: tokio::task::JoinHandle<()>,
+    /// Submissions, stored in group commits, one at a time on this node.
+    submissions: GroupCommit<Submissions>,
 }
 
 impl Drop for PgStore {
@@ -59,6 +63,69 @@ fn channel_for(schema: &str) -> String {
     let mut channel = format!("dcr_jobs_{clean}");
     channel.truncate(63);
     channel
+}
+
+/// Announces `signal` on `channel`, through `executor` (in its transaction, if it is one:
+/// then at its commit).
+async fn notify<'e, E: Executor<'e, Database = Postgres>>(
+    executor: E,
+    channel: &str,
+    signal: Signal,
+) -> StoreResult<()> {
+    sqlx::query("SELECT pg_notify($1, $2)")
+        .bind(channel)
+        .bind(signal.encode())
+        .execute(executor)
+        .await?;
+    Ok(())
+}
+
+/// PostgreSQL's part of a group commit (see [`super::group`]).
+struct Submissions {
+    pool: PgPool,
+    channel: String,
+}
+
+#[async_trait]
+impl Batch for Submissions {
+    /// One transaction under an advisory lock that serialises inserts into this schema's
+    /// queue across nodes, so no two queue-depth checks pass at once (released at commit);
+    /// each insert sees the ones before it in the transaction. One announcement for all.
+    async fn store(&self, batch: &[Pending]) -> StoreResult<Vec<Option<JobRow>>> {
+        let mut tx = self.pool.begin().await?;
+        sqlx::query("SELECT pg_advisory_xact_lock(hashtext('dcr.insert.' || current_schema()))")
+            .execute(&mut *tx)
+            .await?;
+        let mut rows = Vec::with_capacity(batch.len());
+        for p in batch {
+            rows.push(
+                sqlx::query_as::<_, JobRow>(concat!(
+                    "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
+                     SELECT $1, $2, $3, 'queued', $4, $5, $6, $7, $7, $9
+                     WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < $8
+                     ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
+                     RETURNING ",
+                    record_columns!()
+                ))
+                .bind(&p.job.id)
+                .bind(&p.job.tenant)
+                .bind(p.job.kind.as_str())
+                .bind(&p.job.document)
+                .bind(&p.job.idempotency_key)
+                .bind(&p.job.request_hash)
+                .bind(p.created_at)
+                .bind(p.max_queued)
+                .bind(&p.job.name)
+                .fetch_optional(&mut *tx)
+                .await?,
+            );
+        }
+        if rows.iter().any(Option::is_some) {
+            notify(&mut *tx, &self.channel, Signal::Queued).await?;
+        }
+        tx.commit().await?;
+        Ok(rows)
+    }
 }
 
 impl PgStore {
@@ -107,6 +174,13 @@ impl PgStore {
             }
         });
         Ok(PgStore {
+            submissions: GroupCommit::new(
+                Submissions {
+                    pool: pool.clone(),
+                    channel: channel.clone(),
+                },
+                Default::default(),
+            ),
             pool,
             relaxed,
             channel,
@@ -120,12 +194,7 @@ impl PgStore {
         executor: E,
         signal: Signal,
     ) -> StoreResult<()> {
-        sqlx::query("SELECT pg_notify($1, $2)")
-            .bind(&self.channel)
-            .bind(signal.encode())
-            .execute(executor)
-            .await?;
-        Ok(())
+        notify(executor, &self.channel, signal).await
     }
 
     /// Announces `signals` when a fenced change took effect; tells whether it did.
@@ -182,43 +251,20 @@ impl PgStore {
 
 #[async_trait]
 impl JobStore for PgStore {
+    /// A group commit (see [`super::group`]): one transaction, one pass through the
+    /// cross-node insert lock and one WAL flush for every submission pending on this node
+    /// when it starts.
     async fn insert(&self, job: NewJob, max_queued: i64) -> StoreResult<Inserted> {
-        let now = now_ms();
-        let mut tx = self.pool.begin().await?;
-        // Serialises inserts into this schema's queue across nodes, so the depth check
-        // below cannot be passed by two inserts at once; released at commit.
-        sqlx::query("SELECT pg_advisory_xact_lock(hashtext('dcr.insert.' || current_schema()))")
-            .execute(&mut *tx)
-            .await?;
-        let inserted = sqlx::query_as::<_, JobRow>(concat!(
-            "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
-             SELECT $1, $2, $3, 'queued', $4, $5, $6, $7, $7, $9
-             WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < $8
-             ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
-             RETURNING ",
-            record_columns!()
-        ))
-        .bind(&job.id)
-        .bind(&job.tenant)
-        .bind(job.kind.as_str())
-        .bind(&job.document)
-        .bind(&job.idempotency_key)
-        .bind(&job.request_hash)
-        .bind(now)
-        .bind(max_queued)
-        .bind(&job.name)
-        .fetch_optional(&mut *tx)
-        .await?;
-        if let Some(row) = inserted {
-            self.notify(&mut *tx, Signal::Queued).await?;
-            tx.commit().await?;
+        let (tenant, key, hash) = (
+            job.tenant.clone(),
+            job.idempotency_key.clone(),
+            job.request_hash.clone(),
+        );
+        if let Some(row) = self.submissions.submit(job, max_queued).await? {
             return Ok(Inserted::Created(row.into_record()?));
         }
-        tx.commit().await?;
-        if let Some(key) = &job.idempotency_key
-            && let Some(existing) = self
-                .find_by_key(&job.tenant, key, &job.request_hash)
-                .await?
+        if let Some(key) = &key
+            && let Some(existing) = self.find_by_key(&tenant, key, &hash).await?
         {
             return Ok(existing);
         }
@@ -537,5 +583,9 @@ impl JobStore for PgStore {
 
     fn signals(&self) -> Option<broadcast::Receiver<Signal>> {
         Some(self.signals.subscribe())
+    }
+
+    fn submission_transactions(&self) -> Option<u64> {
+        Some(self.submissions.commits())
     }
 }

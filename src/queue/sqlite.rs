@@ -12,12 +12,13 @@
 //!
 //! An fsync costs about 0.3 ms of this machine's disk and a job made three of them; it
 //! now makes at most one: submissions that arrive while one commits share the next
-//! transaction and its fsync (a group commit, [`SqliteStore::insert`]).
+//! transaction and its fsync (a group commit, [`super::group`]).
 //!
 //! Every writing statement first takes its turn at an in-process lock, so statements
 //! queue in order instead of colliding on SQLite's write lock and retrying from its busy
 //! handler.
 
+use super::group::{Batch, GroupCommit, Pending};
 use super::model::*;
 use super::row::{
     ClaimRow, JobRow, KeyedRow, lease_expired_error, like_pattern, now_ms, page, record_columns,
@@ -31,9 +32,7 @@ use sqlx::sqlite::{
 };
 use std::str::FromStr;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
-use tokio::sync::oneshot;
 
 /// zstd level of stored results: a 300 KB result document shrinks about 3×, which cuts
 /// the bytes written under SQLite's write lock (WAL, then checkpoint) by as much.
@@ -75,74 +74,47 @@ pub struct SqliteStore {
     /// from SQLite's busy handler, which sleeps 1, 2, 5, 10 … ms between tries whether or
     /// not the lock was freed meanwhile.
     writes: Arc<tokio::sync::Mutex<()>>,
-    /// Submissions waiting for the next group commit (see [`SqliteStore::insert`]).
-    pending: std::sync::Mutex<Vec<PendingInsert>>,
-    /// Group commits of submissions so far, for the metrics and tests.
-    submit_commits: Arc<AtomicU64>,
+    /// Submissions, stored in group commits that take their turn at `writes`.
+    submissions: GroupCommit<Submissions>,
 }
 
-/// A submission waiting for a group commit, and where its outcome goes.
-struct PendingInsert {
-    job: NewJob,
-    max_queued: i64,
-    created_at: i64,
-    done: oneshot::Sender<StoreResult<Option<JobRow>>>,
+/// SQLite's part of a group commit (see [`super::group`]): one transaction, one
+/// statement per submission, so each queue-depth check and its insert are atomic under
+/// SQLite's write lock and see the submissions before it.
+struct Submissions {
+    pool: SqlitePool,
 }
 
-/// The INSERT of one submission: one statement, so the queue-depth check and the insert
-/// are atomic under SQLite's write lock (and, in a group commit, see the submissions
-/// before it in the same transaction).
-fn insert_statement(
-    p: &PendingInsert,
-) -> sqlx::query::QueryAs<'_, sqlx::Sqlite, JobRow, sqlx::sqlite::SqliteArguments> {
-    sqlx::query_as::<_, JobRow>(concat!(
-        "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
-         SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7, ?9
-         WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?8
-         ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
-         RETURNING ",
-        record_columns!()
-    ))
-    .bind(&p.job.id)
-    .bind(&p.job.tenant)
-    .bind(p.job.kind.as_str())
-    .bind(&p.job.document)
-    .bind(&p.job.idempotency_key)
-    .bind(&p.job.request_hash)
-    .bind(p.created_at)
-    .bind(p.max_queued)
-    .bind(&p.job.name)
-}
-
-/// Commits `batch` in one transaction, so one fsync of the WAL covers every submission in
-/// it, and answers each; when the transaction fails, each is tried on its own, so each
-/// gets its own error.
-async fn commit_inserts(pool: &SqlitePool, batch: Vec<PendingInsert>, commits: &AtomicU64) {
-    let together: StoreResult<Vec<Option<JobRow>>> = async {
-        let mut tx = pool.begin().await?;
+#[async_trait]
+impl Batch for Submissions {
+    async fn store(&self, batch: &[Pending]) -> StoreResult<Vec<Option<JobRow>>> {
+        let mut tx = self.pool.begin().await?;
         let mut rows = Vec::with_capacity(batch.len());
-        for p in &batch {
-            rows.push(insert_statement(p).fetch_optional(&mut *tx).await?);
+        for p in batch {
+            rows.push(
+                sqlx::query_as::<_, JobRow>(concat!(
+                    "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
+                     SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7, ?9
+                     WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?8
+                     ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
+                     RETURNING ",
+                    record_columns!()
+                ))
+                .bind(&p.job.id)
+                .bind(&p.job.tenant)
+                .bind(p.job.kind.as_str())
+                .bind(&p.job.document)
+                .bind(&p.job.idempotency_key)
+                .bind(&p.job.request_hash)
+                .bind(p.created_at)
+                .bind(p.max_queued)
+                .bind(&p.job.name)
+                .fetch_optional(&mut *tx)
+                .await?,
+            );
         }
         tx.commit().await?;
         Ok(rows)
-    }
-    .await;
-    match together {
-        Ok(rows) => {
-            commits.fetch_add(1, Ordering::Relaxed);
-            for (p, row) in batch.into_iter().zip(rows) {
-                let _ = p.done.send(Ok(row));
-            }
-        }
-        Err(e) => {
-            tracing::warn!(error = %e, submissions = batch.len(), "group commit failed; each submission alone");
-            for p in batch {
-                let alone = insert_statement(&p).fetch_optional(pool).await;
-                commits.fetch_add(1, Ordering::Relaxed);
-                let _ = p.done.send(alone.map_err(StoreError::from));
-            }
-        }
     }
 }
 
@@ -180,19 +152,19 @@ impl SqliteStore {
     }
 
     fn with_pools(pool: SqlitePool, worker: SqlitePool) -> SqliteStore {
+        let writes: Arc<tokio::sync::Mutex<()>> = Default::default();
         SqliteStore {
+            submissions: GroupCommit::new(Submissions { pool: pool.clone() }, writes.clone()),
             pool,
             worker,
-            writes: Default::default(),
-            pending: Default::default(),
-            submit_commits: Default::default(),
+            writes,
         }
     }
 
     /// Group commits of submissions so far: fewer than the submissions when they arrive
     /// while one commits.
     pub fn submit_commits(&self) -> u64 {
-        self.submit_commits.load(Ordering::Relaxed)
+        self.submissions.commits()
     }
 
     /// running → `status` (failed or cancelled), fenced on the attempt.
@@ -237,47 +209,15 @@ impl SqliteStore {
 
 #[async_trait]
 impl JobStore for SqliteStore {
-    /// A group commit: the submission joins the pending ones, and whichever submission
-    /// gets the write turn first commits every pending one in one transaction (one fsync
-    /// for all, at `synchronous=FULL`) and answers each; a submission a group commit took
-    /// while it waited finds its answer ready. The commit runs in a task of its own, so a
-    /// client that goes away cannot cut it off halfway for the others.
+    /// A group commit at `synchronous=FULL` (see [`super::group`]): one fsync for every
+    /// submission pending when it starts.
     async fn insert(&self, job: NewJob, max_queued: i64) -> StoreResult<Inserted> {
         let (tenant, key, hash) = (
             job.tenant.clone(),
             job.idempotency_key.clone(),
             job.request_hash.clone(),
         );
-        let (done, mut answer) = oneshot::channel();
-        self.pending
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .push(PendingInsert {
-                job,
-                max_queued,
-                created_at: now_ms(),
-                done,
-            });
-        let turn = self.writes.clone().lock_owned().await;
-        let inserted = match answer.try_recv() {
-            Ok(taken) => {
-                drop(turn);
-                taken?
-            }
-            Err(_) => {
-                let batch =
-                    std::mem::take(&mut *self.pending.lock().unwrap_or_else(|e| e.into_inner()));
-                let (pool, commits) = (self.pool.clone(), self.submit_commits.clone());
-                let commit = tokio::spawn(async move {
-                    commit_inserts(&pool, batch, &commits).await;
-                    drop(turn);
-                });
-                let _ = commit.await;
-                answer.await.map_err(|_| {
-                    StoreError::Corrupt("the group commit ended without an answer".into())
-                })??
-            }
-        };
+        let inserted = self.submissions.submit(job, max_queued).await?;
         if let Some(row) = inserted {
             return Ok(Inserted::Created(row.into_record()?));
         }

@@ -156,8 +156,8 @@ pub trait JobStore: Send + Sync + 'static {
     }
 
     /// Transactions this process committed submissions in, for a backend that groups them
-    /// (SQLite's group commit: one transaction holds every submission pending when it
-    /// starts); against the submissions accepted, it shows how well they batch.
+    /// (a group commit: one transaction holds every submission pending when it starts);
+    /// against the submissions accepted, it shows how well they batch.
     fn submission_transactions(&self) -> Option<u64> {
         None
     }

@@ -101,7 +101,7 @@ impl Metrics {
         if let Some(n) = submission_transactions {
             let _ = writeln!(
                 out,
-                "# HELP dcr_store_submission_transactions_total Transactions that stored submissions (SQLite's group commit puts every submission pending when one starts into it).\n# TYPE dcr_store_submission_transactions_total counter\ndcr_store_submission_transactions_total {n}"
+                "# HELP dcr_store_submission_transactions_total Transactions that stored submissions (a group commit puts every submission pending on this node when one starts into it).\n# TYPE dcr_store_submission_transactions_total counter\ndcr_store_submission_transactions_total {n}"
             );
         }
         if let Some((count, sum)) = job_durations {
