@@ -1,7 +1,7 @@
 //! Concurrency of the in-process service: many clients, each job runs exactly once;
 //! concurrent submissions with one idempotency key create one job.
 
-mod support;
+use crate::support;
 
 use serde_json::Value;
 use sha2::{Digest, Sha256};

@@ -1,7 +1,7 @@
 //! Durability of `dcr serve`: a SIGKILL loses no accepted job, and the jobs it
 //! interrupted run again (attempt 2) to the same result as `dcr run -`.
 
-mod support;
+use crate::support;
 
 use serde_json::Value;
 use sqlx::Row;

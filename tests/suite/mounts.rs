@@ -2,7 +2,7 @@
 //! objective term against an independent computation, the order-margin example checked
 //! from the result's modes, reruns, cancellation, and bad input.
 
-mod support;
+use crate::support;
 
 use dcr::domain::{
     DecouplingTarget, Dof, FrequencyWindow, Limits, Mount, OrderMargin, WindowTarget,
@@ -21,8 +21,8 @@ const TABLE5: [f64; 6] = [9.898, 19.303, 24.952, 72.748, 74.600, 76.123];
 
 fn example(name: &str) -> Value {
     let text = match name {
-        "table5" => include_str!("../examples/mounts/table5_identification.json"),
-        "order_margin" => include_str!("../examples/mounts/order_margin.json"),
+        "table5" => include_str!("../../examples/mounts/table5_identification.json"),
+        "order_margin" => include_str!("../../examples/mounts/order_margin.json"),
         _ => unreachable!(),
     };
     serde_json::from_str(text).unwrap()

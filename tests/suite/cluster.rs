@@ -2,7 +2,7 @@
 //! binary, each test on a fresh schema). Needs `DCR_TEST_DATABASE_URL`; without it these
 //! tests are reported as ignored.
 
-mod support;
+use crate::support;
 
 use serde_json::Value;
 use std::collections::{BTreeMap, HashSet};

@@ -1,7 +1,7 @@
 //! Analytic kinematics against finite differences of the analytic positions, and the
 //! shaking wrench against the momentum it is the rate of change of.
 
-mod support;
+use crate::support;
 
 use dcr::domain::{Branch, Link, Linkage};
 use dcr::mechanism::bodies::{body_states, momenta, shaking_wrench};

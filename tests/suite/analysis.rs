@@ -1,7 +1,7 @@
 //! The vibration analyses as a job runs them: result paths, switches, excitation from the
 //! mechanism, verification of time against frequency domain, and bad input.
 
-mod support;
+use crate::support;
 
 use dcr::domain::Limits;
 use dcr::pipeline::Control;

@@ -5,7 +5,7 @@
 //! the acquire timeout, `/readyz` within about a second, and everything must work again
 //! once the proxy passes traffic.
 
-mod support;
+use crate::support;
 
 use serde_json::json;
 use std::sync::Arc;

@@ -4,7 +4,7 @@
 //! the metrics token, `nosniff`, progress past `max_iters`, the level of shutdown 503s).
 //! The database outage is in `store_outage.rs`. Each test prints what it measured.
 
-mod support;
+use crate::support;
 
 use dcr::service::config::ServeConfig;
 use serde_json::{Value, json};

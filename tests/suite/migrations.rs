@@ -1,7 +1,7 @@
 //! Upgrading a database: results stored before migration 0003 (a separate table, plain
 //! text) are still served, byte for byte, after the store upgrades the schema.
 
-mod support;
+use crate::support;
 
 use dcr::queue::JobStore;
 use dcr::queue::sqlite::SqliteStore;

@@ -2,7 +2,7 @@
 //! on PostgreSQL. The PostgreSQL half needs `DCR_TEST_DATABASE_URL` at build and run time
 //! (each test gets a fresh schema); without it those tests are reported as ignored.
 
-mod support;
+use crate::support;
 
 use dcr::domain::{ErrorCode, JobKind};
 use dcr::queue::postgres::PgStore;

@@ -2,7 +2,7 @@
 //! random sample of the box and the single-objective optima, its result document and
 //! plot, progress and cancellation, and the placement front's bounds.
 
-mod support;
+use crate::support;
 
 use dcr::balancing::front::trace_front;
 use dcr::balancing::{Bounds, Control, Objective, Progress, certified_optimum};

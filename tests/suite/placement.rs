@@ -2,7 +2,7 @@
 //! against re-simulated kinematics, Berkof–Lowen's full force balance, the relaxation
 //! bound, validation, and balance jobs over angles.
 
-mod support;
+use crate::support;
 
 use dcr::balancing::Control;
 use dcr::balancing::Objective;

@@ -3,7 +3,7 @@
 //! should draw; unknown plots, jobs without the data, bad parameters and unfinished jobs
 //! get problem+json.
 
-mod support;
+use crate::support;
 
 use serde_json::{Value, json};
 use std::time::Duration;

@@ -1,14 +1,14 @@
 //! The README's curl session, run as a script against a fresh server: what a newcomer
 //! pastes must work.
 
-mod support;
+use crate::support;
 
 use std::time::Duration;
 use support::TestApp;
 
 /// The shell block after the `<!-- curl-session -->` marker.
 fn curl_session() -> String {
-    let readme = include_str!("../README.md");
+    let readme = include_str!("../../README.md");
     let (_, after) = readme
         .split_once("<!-- curl-session -->\n```sh\n")
         .expect("README.md has a curl session block after its marker");

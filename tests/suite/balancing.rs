@@ -2,7 +2,7 @@
 //! certified optimum against independent checks, reproducibility, cancellation and
 //! degenerate inputs.
 
-mod support;
+use crate::support;
 
 use dcr::balancing::{Bounds, Control, Objective, certified_optimum};
 use dcr::domain::{Component, Limits, Profile, Solver, Termination};

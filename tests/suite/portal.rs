@@ -3,7 +3,7 @@
 //! route in the OpenAPI document. (The page's behaviour is tested in a real browser by
 //! scripts/e2e.sh.)
 
-mod support;
+use crate::support;
 
 use support::TestApp;
 

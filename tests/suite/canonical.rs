@@ -3,7 +3,7 @@
 //! it again runs the same job), `POST /v1/validate`, the `kind` filter of `GET /v1/jobs`,
 //! and jobs stored before documents were canonical (a raw document naming a preset).
 
-mod support;
+use crate::support;
 
 use dcr::domain::JobKind;
 use dcr::queue::{Inserted, NewJob};

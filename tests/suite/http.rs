@@ -1,7 +1,7 @@
 //! The HTTP service in-process on port 0 with a temporary database, talked to like a
 //! client would.
 
-mod support;
+use crate::support;
 
 use dcr::service::config::ServeConfig;
 use serde_json::{Value, json};

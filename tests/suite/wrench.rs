@@ -1,6 +1,6 @@
 //! Closed forms of the shaking wrench and the RMS tables.
 
-mod support;
+use crate::support;
 
 use dcr::mechanism::{Decomposition, Evaluations, ProfileEvaluation};
 use proptest::prelude::*;

@@ -1,7 +1,7 @@
 //! Every validation rule: a violating document, the named field, the rule's message.
 //! And no input panics the parser.
 
-mod support;
+use crate::support;
 
 use dcr::domain::Limits;
 use dcr::input::{Rule, ValidationError, merge_patch};
