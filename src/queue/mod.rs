@@ -4,6 +4,7 @@
 
 pub mod bounded;
 mod group;
+mod migrations;
 pub mod model;
 pub mod postgres;
 mod row;

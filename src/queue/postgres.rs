@@ -148,7 +148,7 @@ impl PgStore {
             .acquire_timeout(acquire_timeout)
             .connect_with(options.options([("synchronous_commit", "off")]))
             .await?;
-        sqlx::migrate!("migrations/postgres").run(&pool).await?;
+        super::migrations::postgres().run(&pool).await?;
         let (schema,): (String,) = sqlx::query_as("SELECT current_schema()")
             .fetch_one(&pool)
             .await?;

@@ -13,7 +13,7 @@ macro_rules! record_columns {
 }
 pub(crate) use record_columns;
 
-#[derive(Debug, sqlx::FromRow)]
+#[derive(Debug)]
 pub(crate) struct JobRow {
     id: String,
     tenant: String,
@@ -32,9 +32,8 @@ pub(crate) struct JobRow {
 }
 
 /// A job's row with the hash of the request that created it, for idempotency keys.
-#[derive(Debug, sqlx::FromRow)]
+#[derive(Debug)]
 pub(crate) struct KeyedRow {
-    #[sqlx(flatten)]
     row: JobRow,
     request_hash: String,
 }
@@ -51,7 +50,7 @@ impl KeyedRow {
 }
 
 /// A claimed job's row.
-#[derive(Debug, sqlx::FromRow)]
+#[derive(Debug)]
 pub(crate) struct ClaimRow {
     id: String,
     attempt: i64,
@@ -67,6 +66,51 @@ impl From<ClaimRow> for Claim {
         }
     }
 }
+
+/// Decodes the columns a row type reads, on either backend (what `#[derive(sqlx::FromRow)]`
+/// writes; without the derive, sqlx's proc-macro crate and its host copy of the drivers are
+/// not built).
+macro_rules! from_row {
+    ($ty:ident { $($field:ident),* $(,)? } $(with $inner:ident: $inner_ty:ty)?) => {
+        impl<'r, R> sqlx::FromRow<'r, R> for $ty
+        where
+            R: sqlx::Row,
+            &'r str: sqlx::ColumnIndex<R>,
+            String: sqlx::Decode<'r, R::Database> + sqlx::Type<R::Database>,
+            i64: sqlx::Decode<'r, R::Database> + sqlx::Type<R::Database>,
+            bool: sqlx::Decode<'r, R::Database> + sqlx::Type<R::Database>,
+        {
+            fn from_row(row: &'r R) -> Result<Self, sqlx::Error> {
+                Ok($ty {
+                    $($inner: <$inner_ty as sqlx::FromRow<'r, R>>::from_row(row)?,)?
+                    $($field: row.try_get(stringify!($field))?,)*
+                })
+            }
+        }
+    };
+}
+
+from_row!(JobRow {
+    id,
+    tenant,
+    kind,
+    status,
+    attempt,
+    cancel_requested,
+    progress,
+    error,
+    created_at,
+    started_at,
+    finished_at,
+    updated_at,
+    name,
+});
+from_row!(KeyedRow { request_hash } with row: JobRow);
+from_row!(ClaimRow {
+    id,
+    attempt,
+    document
+});
 
 pub(crate) fn now_ms() -> i64 {
     chrono::Utc::now().timestamp_millis()

@@ -142,11 +142,11 @@ impl SqliteStore {
         // An in-memory database exists per connection: keep one, for both roles.
         if url.contains(":memory:") {
             let pool = pool_of(1, options).await?;
-            sqlx::migrate!("migrations/sqlite").run(&pool).await?;
+            super::migrations::sqlite().run(&pool).await?;
             return Ok(SqliteStore::with_pools(pool.clone(), pool));
         }
         let pool = pool_of(8, options.clone()).await?;
-        sqlx::migrate!("migrations/sqlite").run(&pool).await?;
+        super::migrations::sqlite().run(&pool).await?;
         let worker = pool_of(4, options.synchronous(SqliteSynchronous::Normal)).await?;
         Ok(SqliteStore::with_pools(pool, worker))
     }
