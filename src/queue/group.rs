@@ -124,7 +124,7 @@ async fn commit<B: Batch>(backend: &B, mut batch: Vec<Pending>, commits: &Atomic
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::domain::JobKind;
     use std::time::Duration;
@@ -151,7 +151,8 @@ mod tests {
         }
     }
 
-    fn job(id: &str) -> NewJob {
+    /// A submission of kind `JobKind::ALL[0]` whose request hash is its id.
+    pub(crate) fn job(id: &str) -> NewJob {
         NewJob {
             id: id.into(),
             tenant: "t".into(),

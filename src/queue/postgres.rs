@@ -16,8 +16,8 @@
 use super::group::{Batch, GroupCommit, Pending};
 use super::model::*;
 use super::row::{
-    ClaimRow, JobRow, KeyedRow, lease_expired_error, like_pattern, now_ms, page, record_columns,
-    to_json,
+    ClaimRow, JobRow, KeyedRow, insert_submission, lease_expired_error, like_pattern, now_ms, page,
+    record_columns, to_json,
 };
 use super::store::{Counts, JobStore, Page, Release, Signal, StoreResult};
 use async_trait::async_trait;
@@ -98,27 +98,7 @@ impl Batch for Submissions {
             .await?;
         let mut rows = Vec::with_capacity(batch.len());
         for p in batch {
-            rows.push(
-                sqlx::query_as::<_, JobRow>(concat!(
-                    "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
-                     SELECT $1, $2, $3, 'queued', $4, $5, $6, $7, $7, $9
-                     WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < $8
-                     ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
-                     RETURNING ",
-                    record_columns!()
-                ))
-                .bind(&p.job.id)
-                .bind(&p.job.tenant)
-                .bind(p.job.kind.as_str())
-                .bind(&p.job.document)
-                .bind(&p.job.idempotency_key)
-                .bind(&p.job.request_hash)
-                .bind(p.created_at)
-                .bind(p.max_queued)
-                .bind(&p.job.name)
-                .fetch_optional(&mut *tx)
-                .await?,
-            );
+            rows.push(insert_submission!(p).fetch_optional(&mut *tx).await?);
         }
         if rows.iter().any(Option::is_some) {
             notify(&mut *tx, &self.channel, Signal::Queued).await?;

@@ -13,6 +13,32 @@ macro_rules! record_columns {
 }
 pub(crate) use record_columns;
 
+/// The query that stores one submission and returns its row, or none when the queue is full
+/// or its tenant already used its idempotency key. Both backends read `$N` by number (SQLite
+/// as it reads `?N`), so they share the text; `$p` is a group commit's `Pending`.
+macro_rules! insert_submission {
+    ($p:expr) => {
+        sqlx::query_as::<_, $crate::queue::row::JobRow>(concat!(
+            "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
+             SELECT $1, $2, $3, 'queued', $4, $5, $6, $7, $7, $9
+             WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < $8
+             ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
+             RETURNING ",
+            $crate::queue::row::record_columns!()
+        ))
+        .bind(&$p.job.id)
+        .bind(&$p.job.tenant)
+        .bind($p.job.kind.as_str())
+        .bind(&$p.job.document)
+        .bind(&$p.job.idempotency_key)
+        .bind(&$p.job.request_hash)
+        .bind($p.created_at)
+        .bind($p.max_queued)
+        .bind(&$p.job.name)
+    };
+}
+pub(crate) use insert_submission;
+
 #[derive(Debug)]
 pub(crate) struct JobRow {
     id: String,

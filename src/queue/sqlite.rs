@@ -21,8 +21,8 @@
 use super::group::{Batch, GroupCommit, Pending};
 use super::model::*;
 use super::row::{
-    ClaimRow, JobRow, KeyedRow, lease_expired_error, like_pattern, now_ms, page, record_columns,
-    to_json,
+    ClaimRow, JobRow, KeyedRow, insert_submission, lease_expired_error, like_pattern, now_ms, page,
+    record_columns, to_json,
 };
 use super::store::{Counts, JobStore, Page, Release, StoreError, StoreResult, StoredResult};
 use async_trait::async_trait;
@@ -91,27 +91,7 @@ impl Batch for Submissions {
         let mut tx = self.pool.begin().await?;
         let mut rows = Vec::with_capacity(batch.len());
         for p in batch {
-            rows.push(
-                sqlx::query_as::<_, JobRow>(concat!(
-                    "INSERT INTO jobs (id, tenant, kind, status, document, idempotency_key, request_hash, created_at, updated_at, name)
-                     SELECT ?1, ?2, ?3, 'queued', ?4, ?5, ?6, ?7, ?7, ?9
-                     WHERE (SELECT COUNT(*) FROM jobs WHERE status = 'queued') < ?8
-                     ON CONFLICT (tenant, idempotency_key) WHERE idempotency_key IS NOT NULL DO NOTHING
-                     RETURNING ",
-                    record_columns!()
-                ))
-                .bind(&p.job.id)
-                .bind(&p.job.tenant)
-                .bind(p.job.kind.as_str())
-                .bind(&p.job.document)
-                .bind(&p.job.idempotency_key)
-                .bind(&p.job.request_hash)
-                .bind(p.created_at)
-                .bind(p.max_queued)
-                .bind(&p.job.name)
-                .fetch_optional(&mut *tx)
-                .await?,
-            );
+            rows.push(insert_submission!(p).fetch_optional(&mut *tx).await?);
         }
         tx.commit().await?;
         Ok(rows)
@@ -502,7 +482,8 @@ impl JobStore for SqliteStore {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::domain::{ErrorCode, JobKind};
+    use crate::domain::ErrorCode;
+    use crate::queue::group::tests::job;
     use std::future::Future;
 
     /// Runs `op` while another statement holds the write turn for 50 ms, and returns the
@@ -536,18 +517,6 @@ mod tests {
             "finished_at",
         ]
         .map(|c| row.try_get::<Option<i64>, _>(c).unwrap())
-    }
-
-    fn job(id: &str) -> NewJob {
-        NewJob {
-            id: id.into(),
-            tenant: "t".into(),
-            kind: JobKind::ALL[0],
-            document: "{}".into(),
-            idempotency_key: None,
-            request_hash: id.into(),
-            name: None,
-        }
     }
 
     /// A statement that waited for its turn records the time it ran, not the time it began
