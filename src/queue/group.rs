@@ -4,6 +4,10 @@
 //! and answers each; a submission a group commit took while it waited finds its answer
 //! ready.
 //!
+//! A backend whose commit is not durable when it returns (SQLite's WAL written but not
+//! yet fsynced, [`Batch::sync`]) makes it durable after the turn is passed on, so the
+//! next writer does not wait for the disk; each submission is answered only then.
+//!
 //! The commit runs in a task of its own, so a client that goes away cannot cut it off
 //! halfway for the others. A submission whose caller went away before its group commit
 //! began (a request that timed out waiting for its turn) is left out: it is not stored
@@ -32,6 +36,12 @@ pub(super) trait Batch: Send + Sync + 'static {
     /// check sees those before it: a row for each stored, None for each refused (the queue
     /// was full, or its idempotency key was taken).
     async fn store(&self, batch: &[Pending]) -> StoreResult<Vec<Option<JobRow>>>;
+
+    /// Makes what [`Batch::store`] committed durable, once the turn is passed on; nothing
+    /// for a backend whose commit is durable when it returns.
+    async fn sync(&self) -> StoreResult<()> {
+        Ok(())
+    }
 }
 
 pub(super) struct GroupCommit<B> {
@@ -80,8 +90,7 @@ impl<B: Batch> GroupCommit<B> {
         let batch = std::mem::take(&mut *self.pending.lock().unwrap_or_else(|e| e.into_inner()));
         let (backend, commits) = (self.backend.clone(), self.commits.clone());
         let commit = tokio::spawn(async move {
-            commit(&*backend, batch, &commits).await;
-            drop(turn);
+            commit(&*backend, batch, turn, &commits).await;
         });
         let _ = commit.await;
         answer
@@ -90,9 +99,15 @@ impl<B: Batch> GroupCommit<B> {
     }
 }
 
-/// Stores `batch` in one transaction and answers each submission; when the transaction
-/// fails, each is tried on its own, so each gets its own error.
-async fn commit<B: Batch>(backend: &B, mut batch: Vec<Pending>, commits: &AtomicU64) {
+/// Stores `batch` in one transaction, passes the turn on, makes the transaction durable
+/// and answers each submission; when the transaction fails, each is tried on its own
+/// (the turn still held), so each gets its own error.
+async fn commit<B: Batch>(
+    backend: &B,
+    mut batch: Vec<Pending>,
+    turn: tokio::sync::OwnedMutexGuard<()>,
+    commits: &AtomicU64,
+) {
     batch.retain(|p| !p.done.is_closed());
     if batch.is_empty() {
         return;
@@ -100,8 +115,24 @@ async fn commit<B: Batch>(backend: &B, mut batch: Vec<Pending>, commits: &Atomic
     match backend.store(&batch).await {
         Ok(rows) if rows.len() == batch.len() => {
             commits.fetch_add(1, Ordering::Relaxed);
-            for (p, row) in batch.into_iter().zip(rows) {
-                let _ = p.done.send(Ok(row));
+            drop(turn);
+            match backend.sync().await {
+                Ok(()) => {
+                    for (p, row) in batch.into_iter().zip(rows) {
+                        let _ = p.done.send(Ok(row));
+                    }
+                }
+                Err(e) => {
+                    // Committed but not known to be on disk: fsync failed, and the pages
+                    // it could not write may be lost. Each submission is told so.
+                    tracing::error!(error = %e, submissions = batch.len(), "making a group commit durable failed");
+                    for p in batch {
+                        let lost = std::io::Error::other(format!("making the commit durable: {e}"));
+                        let _ = p
+                            .done
+                            .send(Err(StoreError::Database(sqlx::Error::Io(lost))));
+                    }
+                }
             }
         }
         together => {
@@ -111,7 +142,12 @@ async fn commit<B: Batch>(backend: &B, mut batch: Vec<Pending>, commits: &Atomic
             };
             tracing::warn!(%error, submissions = batch.len(), "group commit failed; each submission alone");
             for p in batch {
-                let alone = backend.store(std::slice::from_ref(&p)).await;
+                let mut alone = backend.store(std::slice::from_ref(&p)).await;
+                if alone.is_ok()
+                    && let Err(e) = backend.sync().await
+                {
+                    alone = Err(e);
+                }
                 commits.fetch_add(1, Ordering::Relaxed);
                 let _ = p.done.send(alone.and_then(|rows| {
                     rows.into_iter().next().ok_or_else(|| {
@@ -119,6 +155,7 @@ async fn commit<B: Batch>(backend: &B, mut batch: Vec<Pending>, commits: &Atomic
                     })
                 }));
             }
+            drop(turn);
         }
     }
 }
@@ -135,6 +172,11 @@ pub(super) mod tests {
     struct Recorder {
         batches: std::sync::Mutex<Vec<Vec<String>>>,
         fail_on: Option<&'static str>,
+        /// When set, each sync takes a permit first (none are given until the test does).
+        sync_gate: Option<Arc<tokio::sync::Semaphore>>,
+        /// Each sync fails.
+        sync_fails: bool,
+        syncs: AtomicU64,
     }
 
     #[async_trait]
@@ -148,6 +190,19 @@ pub(super) mod tests {
                 return Err(StoreError::Corrupt(format!("{bad} refused")));
             }
             Ok(batch.iter().map(|_| None).collect())
+        }
+
+        async fn sync(&self) -> StoreResult<()> {
+            if let Some(gate) = &self.sync_gate {
+                gate.acquire().await.unwrap().forget();
+            }
+            self.syncs.fetch_add(1, Ordering::SeqCst);
+            if self.sync_fails {
+                return Err(StoreError::Database(sqlx::Error::Io(
+                    std::io::Error::other("fsync failed"),
+                )));
+            }
+            Ok(())
         }
     }
 
@@ -196,6 +251,53 @@ pub(super) mod tests {
         let batches = g.backend.batches.lock().unwrap().clone();
         assert_eq!(batches, vec![vec!["a", "b", "c"]]);
         assert_eq!(g.commits(), 1);
+    }
+
+    /// The turn is passed on once the transaction is committed, before it is made
+    /// durable; each submission is answered only after its sync.
+    #[tokio::test]
+    async fn the_next_writer_goes_on_while_a_commit_is_made_durable() {
+        let gate = Arc::new(tokio::sync::Semaphore::new(0));
+        let (g, turn) = group(Recorder {
+            sync_gate: Some(gate.clone()),
+            ..Default::default()
+        });
+        let a = {
+            let g = g.clone();
+            tokio::spawn(async move { g.submit(job("a"), 10).await })
+        };
+        tokio::time::sleep(Duration::from_millis(50)).await;
+        assert_eq!(g.backend.batches.lock().unwrap().len(), 1, "stored");
+        let next_writer = tokio::time::timeout(Duration::from_secs(5), turn.lock()).await;
+        assert!(next_writer.is_ok(), "the turn is free while the sync waits");
+        drop(next_writer);
+        assert!(!a.is_finished(), "answered before its commit was durable");
+        assert_eq!(g.backend.syncs.load(Ordering::SeqCst), 0);
+        gate.add_permits(1);
+        assert!(a.await.unwrap().unwrap().is_none());
+        assert_eq!(g.backend.syncs.load(Ordering::SeqCst), 1);
+    }
+
+    /// A commit that could not be made durable is reported to every submission in it as
+    /// the store being unavailable (a 503, to retry), never as stored.
+    #[tokio::test]
+    async fn a_failed_sync_fails_every_submission_of_its_commit() {
+        let (g, turn) = group(Recorder {
+            sync_fails: true,
+            ..Default::default()
+        });
+        let held = turn.lock().await;
+        let (a, b) = (queued(&g, "a").await, queued(&g, "b").await);
+        drop(held);
+        for t in [a, b] {
+            let e = t.await.unwrap().unwrap_err();
+            assert!(e.is_unavailable(), "{e}");
+        }
+        assert_eq!(
+            g.backend.syncs.load(Ordering::SeqCst),
+            1,
+            "one sync for the group"
+        );
     }
 
     #[tokio::test]

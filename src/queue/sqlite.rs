@@ -1,18 +1,23 @@
 //! The embedded SQLite job store: WAL, a busy timeout, and single-statement state changes
 //! so each is atomic under SQLite's one-writer lock.
 //!
-//! Two pools on one database, differing in when a commit waits for the disk:
-//! - what a client is told has happened (a submission's 202, a cancel's reply) commits with
-//!   `synchronous=FULL`: the WAL is fsynced before the answer, so it survives a power loss;
+//! What a client is told has happened is on disk before the answer; what a worker records
+//! on its own may wait for the disk:
+//! - a submission's 202 comes after its commit's WAL frames are fsynced, so it survives a
+//!   power loss. Submissions that arrive while one commits share the next transaction and
+//!   its fsync (a group commit, [`super::group`]); the transaction commits at
+//!   `synchronous=NORMAL` and the WAL file is fsynced after the write turn is passed on,
+//!   which is the durability of `synchronous=FULL` (its commit is that fsync) without the
+//!   next writer waiting for the disk. A cancel commits with `synchronous=FULL`;
 //! - what a worker records on its own (claim, heartbeat, progress, result, failure,
 //!   release, rescue, prune) commits with `synchronous=NORMAL`: written to the WAL (it
 //!   survives the process being killed) but not fsynced. A power loss can undo the last of
 //!   these; the job is then `queued` or `running` on an expired lease again and runs again.
-//!   Every FULL commit fsyncs the WAL up to itself, the NORMAL frames before it included.
+//!   Every fsync of the WAL covers the NORMAL frames before it too.
 //!
-//! An fsync costs about 0.3 ms of this machine's disk and a job made three of them; it
-//! now makes at most one: submissions that arrive while one commits share the next
-//! transaction and its fsync (a group commit, [`super::group`]).
+//! Checkpoints (the WAL copied into the database file, both fsynced) run in a task of
+//! their own ([`Checkpoints`]), not inside the commit that crosses SQLite's threshold,
+//! which held the write turn for all of it.
 //!
 //! Every writing statement first takes its turn at an in-process lock, so statements
 //! queue in order instead of colliding on SQLite's write lock and retrying from its busy
@@ -65,9 +70,10 @@ fn unpack_result(bytes: Vec<u8>) -> StoreResult<String> {
 }
 
 pub struct SqliteStore {
-    /// `synchronous=FULL`: submissions, cancels, and every read.
+    /// `synchronous=FULL`: cancels, checkpoints and every read.
     pool: SqlitePool,
-    /// `synchronous=NORMAL`: the workers' own state changes (see the module's notes).
+    /// `synchronous=NORMAL`: submissions (made durable after their commit) and the
+    /// workers' own state changes (see the module's notes).
     worker: SqlitePool,
     /// Held by every statement that writes, for its turn at SQLite's one write lock: the
     /// statements queue here, in order, instead of colliding on the lock and retrying
@@ -76,25 +82,106 @@ pub struct SqliteStore {
     writes: Arc<tokio::sync::Mutex<()>>,
     /// Submissions, stored in group commits that take their turn at `writes`.
     submissions: GroupCommit<Submissions>,
+    checkpoints: Arc<Checkpoints>,
 }
 
 /// SQLite's part of a group commit (see [`super::group`]): one transaction, one
 /// statement per submission, so each queue-depth check and its insert are atomic under
-/// SQLite's write lock and see the submissions before it.
+/// SQLite's write lock and see the submissions before it. It commits at
+/// `synchronous=NORMAL` (the WAL written, not fsynced) and [`Batch::sync`] then fsyncs
+/// the WAL file once the turn is passed on: the durability of `synchronous=FULL`, whose
+/// commit is exactly that fsync, without the next writer waiting for the disk.
 struct Submissions {
+    /// The `synchronous=NORMAL` pool.
     pool: SqlitePool,
+    /// The database's WAL file; None in memory.
+    wal: Option<std::path::PathBuf>,
+    checkpoints: Arc<Checkpoints>,
 }
 
 #[async_trait]
 impl Batch for Submissions {
     async fn store(&self, batch: &[Pending]) -> StoreResult<Vec<Option<JobRow>>> {
-        let mut tx = self.pool.begin().await?;
-        let mut rows = Vec::with_capacity(batch.len());
-        for p in batch {
-            rows.push(insert_submission!(p).fetch_optional(&mut *tx).await?);
-        }
-        tx.commit().await?;
+        let rows = if let [p] = batch {
+            // One statement commits by itself: no BEGIN and COMMIT round trips.
+            vec![insert_submission!(p).fetch_optional(&self.pool).await?]
+        } else {
+            let mut tx = self.pool.begin().await?;
+            let mut rows = Vec::with_capacity(batch.len());
+            for p in batch {
+                rows.push(insert_submission!(p).fetch_optional(&mut *tx).await?);
+            }
+            tx.commit().await?;
+            rows
+        };
+        let bytes: usize = batch.iter().map(|p| p.job.document.len()).sum();
+        self.checkpoints
+            .wrote(2 * batch.len() as u64 + pages(bytes));
         Ok(rows)
+    }
+
+    async fn sync(&self) -> StoreResult<()> {
+        let Some(wal) = self.wal.clone() else {
+            return Ok(());
+        };
+        // fsync flushes every written page of the file, whichever descriptor wrote it. A
+        // checkpoint that has copied the commit into the database synced it there before
+        // the WAL could be reused, and SQLite removes the WAL only after such a checkpoint
+        // (its last connection closing): then the commit is on disk already.
+        let synced = tokio::task::spawn_blocking(move || match std::fs::File::open(wal) {
+            Ok(file) => file.sync_data(),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(e) => Err(e),
+        })
+        .await
+        .map_err(std::io::Error::other)
+        .and_then(|r| r);
+        synced.map_err(|e| StoreError::Database(sqlx::Error::Io(e)))
+    }
+}
+
+/// 4 KiB pages that `bytes` fill, at least one.
+fn pages(bytes: usize) -> u64 {
+    bytes.div_ceil(4096).max(1) as u64
+}
+
+/// The WAL's checkpoints, run by a task of their own instead of by the commit that
+/// crosses SQLite's threshold (`wal_autocheckpoint`, off): a checkpoint copies the
+/// megabytes written since the last one into the database and fsyncs both files, and the
+/// commit that ran it held the write turn all that time, every writer waiting behind it.
+/// A passive checkpoint needs no write lock: the writers go on meanwhile.
+struct Checkpoints {
+    /// The pool the checkpoint takes a connection from.
+    pool: SqlitePool,
+    /// Pages written (estimated) since the last checkpoint started.
+    pages: std::sync::atomic::AtomicU64,
+    running: Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl Checkpoints {
+    /// SQLite's own default threshold for an automatic checkpoint.
+    const PAGES: u64 = 1000;
+
+    /// Counts pages a commit wrote; starts a checkpoint when they reach [`Self::PAGES`]
+    /// and none is running.
+    fn wrote(&self, pages: u64) {
+        use std::sync::atomic::Ordering;
+        if self.pages.fetch_add(pages, Ordering::Relaxed) + pages < Self::PAGES
+            || self.running.swap(true, Ordering::AcqRel)
+        {
+            return;
+        }
+        self.pages.store(0, Ordering::Relaxed);
+        let (pool, running) = (self.pool.clone(), self.running.clone());
+        tokio::spawn(async move {
+            if let Err(e) = sqlx::query("PRAGMA wal_checkpoint(PASSIVE)")
+                .execute(&pool)
+                .await
+            {
+                tracing::warn!(error = %e, "WAL checkpoint failed; the next one retries");
+            }
+            running.store(false, Ordering::Release);
+        });
     }
 }
 
@@ -123,22 +210,53 @@ impl SqliteStore {
         if url.contains(":memory:") {
             let pool = pool_of(1, options).await?;
             super::migrations::sqlite().run(&pool).await?;
-            return Ok(SqliteStore::with_pools(pool.clone(), pool));
+            return Ok(SqliteStore::with_pools(pool.clone(), pool, None));
         }
+        let wal = {
+            let mut name = options.get_filename().as_os_str().to_owned();
+            name.push("-wal");
+            std::path::PathBuf::from(name)
+        };
+        // Checkpoints run in their own task (`Checkpoints`), not in a committing writer.
+        let options = options.pragma("wal_autocheckpoint", "0");
         let pool = pool_of(8, options.clone()).await?;
         super::migrations::sqlite().run(&pool).await?;
         let worker = pool_of(4, options.synchronous(SqliteSynchronous::Normal)).await?;
-        Ok(SqliteStore::with_pools(pool, worker))
+        Ok(SqliteStore::with_pools(pool, worker, Some(wal)))
     }
 
-    fn with_pools(pool: SqlitePool, worker: SqlitePool) -> SqliteStore {
+    fn with_pools(
+        pool: SqlitePool,
+        worker: SqlitePool,
+        wal: Option<std::path::PathBuf>,
+    ) -> SqliteStore {
         let writes: Arc<tokio::sync::Mutex<()>> = Default::default();
+        let checkpoints = Arc::new(Checkpoints {
+            pool: pool.clone(),
+            pages: Default::default(),
+            // In memory there is no WAL to checkpoint.
+            running: Arc::new(wal.is_none().into()),
+        });
+        let submissions = Submissions {
+            pool: worker.clone(),
+            wal,
+            checkpoints: checkpoints.clone(),
+        };
         SqliteStore {
-            submissions: GroupCommit::new(Submissions { pool: pool.clone() }, writes.clone()),
+            submissions: GroupCommit::new(submissions, writes.clone()),
             pool,
             worker,
             writes,
+            checkpoints,
         }
+    }
+
+    /// The turn at SQLite's write lock for a statement that writes about `pages` pages,
+    /// counted towards the next checkpoint.
+    async fn turn(&self, pages: u64) -> tokio::sync::MutexGuard<'_, ()> {
+        let turn = self.writes.lock().await;
+        self.checkpoints.wrote(pages);
+        turn
     }
 
     /// Group commits of submissions so far: fewer than the submissions when they arrive
@@ -155,7 +273,7 @@ impl SqliteStore {
         status: Status,
         error: Option<&JobError>,
     ) -> StoreResult<bool> {
-        let _turn = self.writes.lock().await;
+        let _turn = self.turn(2).await;
         let now = now_ms();
         let done = sqlx::query(
             "UPDATE jobs SET status = ?1, error = COALESCE(?2, error), finished_at = ?3, updated_at = ?3,
@@ -295,7 +413,7 @@ impl JobStore for SqliteStore {
         max_running_per_tenant: i64,
     ) -> StoreResult<Option<Claim>> {
         // One statement: the per-tenant count and the claim are atomic under the write lock.
-        let _turn = self.writes.lock().await;
+        let _turn = self.turn(2).await;
         let now = now_ms();
         let row = sqlx::query_as::<_, ClaimRow>(
             "UPDATE jobs SET status = 'running', attempt = attempt + 1, lease_owner = ?1,
@@ -317,7 +435,7 @@ impl JobStore for SqliteStore {
     }
 
     async fn heartbeat(&self, id: &str, attempt: i64, lease_ms: i64) -> StoreResult<Heartbeat> {
-        let _turn = self.writes.lock().await;
+        let _turn = self.turn(2).await;
         let now = now_ms();
         let row = sqlx::query(
             "UPDATE jobs SET lease_expires_at = ?1 WHERE id = ?2 AND attempt = ?3 AND status = 'running'
@@ -336,7 +454,7 @@ impl JobStore for SqliteStore {
     }
 
     async fn progress(&self, id: &str, attempt: i64, progress: &JobProgress) -> StoreResult<bool> {
-        let _turn = self.writes.lock().await;
+        let _turn = self.turn(2).await;
         let done = sqlx::query(
             "UPDATE jobs SET progress = ?1, updated_at = ?2 WHERE id = ?3 AND attempt = ?4 AND status = 'running'",
         )
@@ -361,7 +479,7 @@ impl JobStore for SqliteStore {
             .await
             .map_err(|e| StoreError::Corrupt(format!("compressing the result: {e}")))??;
         // One statement: the state change and the result commit together or not at all.
-        let _turn = self.writes.lock().await;
+        let _turn = self.turn(3 + pages(packed.len())).await;
         let done = sqlx::query(
             "UPDATE jobs SET status = 'succeeded', progress = ?1, result = ?2, finished_at = ?3,
                     updated_at = ?3, lease_owner = NULL, lease_expires_at = NULL
@@ -386,7 +504,7 @@ impl JobStore for SqliteStore {
     }
 
     async fn release(&self, id: &str, attempt: i64, how: Release) -> StoreResult<bool> {
-        let _turn = self.writes.lock().await;
+        let _turn = self.turn(2).await;
         let done = sqlx::query(
             "UPDATE jobs SET status = 'queued', attempt = attempt + ?4, lease_owner = NULL, lease_expires_at = NULL,
                     started_at = CASE WHEN attempt + ?4 = 0 THEN NULL ELSE started_at END, updated_at = ?1
@@ -402,7 +520,7 @@ impl JobStore for SqliteStore {
     }
 
     async fn cancel(&self, tenant: &str, id: &str) -> StoreResult<Option<JobRecord>> {
-        let turn = self.writes.lock().await;
+        let turn = self.turn(2).await;
         let now = now_ms();
         sqlx::query(
             "UPDATE jobs SET
@@ -422,7 +540,7 @@ impl JobStore for SqliteStore {
     }
 
     async fn rescue_expired(&self, max_attempts: i64) -> StoreResult<u64> {
-        let _turn = self.writes.lock().await;
+        let _turn = self.turn(2).await;
         let now = now_ms();
         let failed = sqlx::query(
             "UPDATE jobs SET status = 'failed', error = ?1, finished_at = ?2, updated_at = ?2,
@@ -461,7 +579,8 @@ impl JobStore for SqliteStore {
     }
 
     async fn prune(&self, finished_before_ms: i64, batch: i64) -> StoreResult<u64> {
-        let _turn = self.writes.lock().await;
+        // Each deleted row frees a page or more.
+        let _turn = self.turn(2 + batch.max(0) as u64).await;
         let done = sqlx::query(
             "DELETE FROM jobs WHERE id IN (
                  SELECT id FROM jobs WHERE finished_at < ?1
@@ -579,6 +698,59 @@ mod tests {
             Status::Failed
         );
         assert!(times(&store, "c").await[3].unwrap() >= rescued);
+    }
+
+    /// SQLite checkpoints no longer run in the commit that crosses the threshold: the
+    /// store's own task copies the WAL into the database file once about 1 000 pages
+    /// were written, while the store stays open (without it the database file keeps its
+    /// first few pages and the WAL holds every result until the last connection closes).
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn the_wal_is_checkpointed_into_the_database_while_the_store_is_open() {
+        let dir = std::env::temp_dir().join(format!("dcr-checkpoint-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let db = dir.join("jobs.sqlite");
+        let store = SqliteStore::connect(&format!("sqlite://{}", db.display()))
+            .await
+            .unwrap();
+        let size = || std::fs::metadata(&db).unwrap().len();
+        let fresh = size();
+        // 40 results that zstd cannot shrink much: about 1 500 pages in all.
+        let mut x = 0x2545_f491_4f6c_dd1d_u64;
+        let mut digits = |n: usize| -> String {
+            (0..n)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    char::from(b'0' + (x % 10) as u8)
+                })
+                .collect()
+        };
+        for i in 0..40 {
+            let id = format!("j{i}");
+            store.insert(job(&id), i64::MAX).await.unwrap();
+            let claim = store.claim_within("w", 60_000, 0).await.unwrap().unwrap();
+            let result = format!("{{\"x\": \"{}\"}}", digits(300_000));
+            let progress = JobProgress::at(Phase::Done);
+            assert!(
+                store
+                    .complete(&claim.id, claim.attempt, &result, &progress)
+                    .await
+                    .unwrap()
+            );
+        }
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        while size() < fresh + (2 << 20) && std::time::Instant::now() < deadline {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        assert!(
+            size() >= fresh + (2 << 20),
+            "the database file is {} bytes ({fresh} when created): nothing was checkpointed",
+            size()
+        );
+        assert!(store.result("t", "j39").await.unwrap().unwrap().len() > 300_000);
+        drop(store);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
