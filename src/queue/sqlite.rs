@@ -149,10 +149,17 @@ fn pages(bytes: usize) -> u64 {
 /// crosses SQLite's threshold (`wal_autocheckpoint`, off): a checkpoint copies the
 /// megabytes written since the last one into the database and fsyncs both files, and the
 /// commit that ran it held the write turn all that time, every writer waiting behind it.
-/// A passive checkpoint needs no write lock: the writers go on meanwhile.
+///
+/// Now a passive checkpoint, which needs no write lock, copies the bulk while the writers
+/// go on; then a second one, holding the write turn, copies the few frames they wrote
+/// meanwhile. Only a checkpoint that has copied every frame lets the next writer start
+/// the WAL over from its beginning: without the second, the WAL of a busy service never
+/// stops growing (600 MB after 4 000 jobs, against 4 MB).
 struct Checkpoints {
     /// The pool the checkpoint takes a connection from.
     pool: SqlitePool,
+    /// The write turn (`SqliteStore::writes`).
+    writes: Arc<tokio::sync::Mutex<()>>,
     /// Pages written (estimated) since the last checkpoint started.
     pages: std::sync::atomic::AtomicU64,
     running: Arc<std::sync::atomic::AtomicBool>,
@@ -172,12 +179,18 @@ impl Checkpoints {
             return;
         }
         self.pages.store(0, Ordering::Relaxed);
-        let (pool, running) = (self.pool.clone(), self.running.clone());
+        let (pool, writes, running) =
+            (self.pool.clone(), self.writes.clone(), self.running.clone());
         tokio::spawn(async move {
-            if let Err(e) = sqlx::query("PRAGMA wal_checkpoint(PASSIVE)")
-                .execute(&pool)
-                .await
-            {
+            let checkpoint = || sqlx::query("PRAGMA wal_checkpoint(PASSIVE)").execute(&pool);
+            let done = match checkpoint().await {
+                Ok(_) => {
+                    let _turn = writes.lock().await;
+                    checkpoint().await
+                }
+                Err(e) => Err(e),
+            };
+            if let Err(e) = done {
                 tracing::warn!(error = %e, "WAL checkpoint failed; the next one retries");
             }
             running.store(false, Ordering::Release);
@@ -233,6 +246,7 @@ impl SqliteStore {
         let writes: Arc<tokio::sync::Mutex<()>> = Default::default();
         let checkpoints = Arc::new(Checkpoints {
             pool: pool.clone(),
+            writes: writes.clone(),
             pages: Default::default(),
             // In memory there is no WAL to checkpoint.
             running: Arc::new(wal.is_none().into()),
@@ -714,7 +728,9 @@ mod tests {
             .unwrap();
         let size = || std::fs::metadata(&db).unwrap().len();
         let fresh = size();
-        // 40 results that zstd cannot shrink much: about 1 500 pages in all.
+        let wal = || std::fs::metadata(dir.join("jobs.sqlite-wal")).map_or(0, |m| m.len());
+        let mut largest_wal = 0;
+        // 120 results that zstd cannot shrink much: about 4 500 pages in all.
         let mut x = 0x2545_f491_4f6c_dd1d_u64;
         let mut digits = |n: usize| -> String {
             (0..n)
@@ -726,7 +742,7 @@ mod tests {
                 })
                 .collect()
         };
-        for i in 0..40 {
+        for i in 0..120 {
             let id = format!("j{i}");
             store.insert(job(&id), i64::MAX).await.unwrap();
             let claim = store.claim_within("w", 60_000, 0).await.unwrap().unwrap();
@@ -738,7 +754,14 @@ mod tests {
                     .await
                     .unwrap()
             );
+            largest_wal = largest_wal.max(wal());
         }
+        // Each checkpoint copied every frame, so the WAL started over: it never held much
+        // more than the 1 000 pages between two checkpoints (4 500 if it never did).
+        assert!(
+            largest_wal < 2_500 * 4096,
+            "the WAL grew to {largest_wal} bytes"
+        );
         let deadline = std::time::Instant::now() + Duration::from_secs(10);
         while size() < fresh + (2 << 20) && std::time::Instant::now() < deadline {
             tokio::time::sleep(Duration::from_millis(20)).await;
@@ -748,7 +771,7 @@ mod tests {
             "the database file is {} bytes ({fresh} when created): nothing was checkpointed",
             size()
         );
-        assert!(store.result("t", "j39").await.unwrap().unwrap().len() > 300_000);
+        assert!(store.result("t", "j119").await.unwrap().unwrap().len() > 300_000);
         drop(store);
         let _ = std::fs::remove_dir_all(&dir);
     }
