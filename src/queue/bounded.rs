@@ -95,10 +95,14 @@ impl JobStore for Bounded {
         &self,
         id: &str,
         attempt: i64,
-        result: &str,
+        result: StoredResult,
         progress: &JobProgress,
     ) -> StoreResult<bool> {
         self.inner.complete(id, attempt, result, progress).await
+    }
+
+    fn prepare_result(&self, json: String) -> StoredResult {
+        self.inner.prepare_result(json)
     }
 
     async fn fail(&self, id: &str, attempt: i64, error: &JobError) -> StoreResult<bool> {

@@ -19,7 +19,7 @@ use super::row::{
     ClaimRow, JobRow, KeyedRow, insert_submission, lease_expired_error, like_pattern, now_ms, page,
     record_columns, to_json,
 };
-use super::store::{Counts, JobStore, Page, Release, Signal, StoreResult};
+use super::store::{Counts, JobStore, Page, Release, Signal, StoreResult, StoredResult};
 use async_trait::async_trait;
 use sqlx::postgres::{PgConnectOptions, PgListener, PgPool, PgPoolOptions};
 use sqlx::{Executor, Postgres};
@@ -404,9 +404,11 @@ impl JobStore for PgStore {
         &self,
         id: &str,
         attempt: i64,
-        result: &str,
+        result: StoredResult,
         progress: &JobProgress,
     ) -> StoreResult<bool> {
+        // Kept as text (a worker's results come as text: no `prepare_result` here).
+        let result = result.text().await?;
         let now = now_ms();
         // The state change, the result and the announcement commit together or not at all.
         let mut tx = self.pool.begin().await?;

@@ -485,13 +485,15 @@ impl JobStore for SqliteStore {
         &self,
         id: &str,
         attempt: i64,
-        result: &str,
+        result: StoredResult,
         progress: &JobProgress,
     ) -> StoreResult<bool> {
-        let result = result.to_owned();
-        let packed = tokio::task::spawn_blocking(move || pack_result(&result))
-            .await
-            .map_err(|e| StoreError::Corrupt(format!("compressing the result: {e}")))??;
+        let packed = match result {
+            StoredResult::Zstd(packed) => packed,
+            StoredResult::Text(text) => tokio::task::spawn_blocking(move || pack_result(&text))
+                .await
+                .map_err(|e| StoreError::Corrupt(format!("compressing the result: {e}")))??,
+        };
         // One statement: the state change and the result commit together or not at all.
         let _turn = self.turn(3 + pages(packed.len())).await;
         let done = sqlx::query(
@@ -507,6 +509,13 @@ impl JobStore for SqliteStore {
         .execute(&self.worker)
         .await?;
         Ok(done.rows_affected() == 1)
+    }
+
+    fn prepare_result(&self, json: String) -> StoredResult {
+        match pack_result(&json) {
+            Ok(packed) => StoredResult::Zstd(packed),
+            Err(_) => StoredResult::Text(json),
+        }
     }
 
     async fn fail(&self, id: &str, attempt: i64, error: &JobError) -> StoreResult<bool> {
@@ -750,7 +759,12 @@ mod tests {
             let progress = JobProgress::at(Phase::Done);
             assert!(
                 store
-                    .complete(&claim.id, claim.attempt, &result, &progress)
+                    .complete(
+                        &claim.id,
+                        claim.attempt,
+                        store.prepare_result(result),
+                        &progress
+                    )
                     .await
                     .unwrap()
             );
@@ -772,6 +786,11 @@ mod tests {
             size()
         );
         assert!(store.result("t", "j119").await.unwrap().unwrap().len() > 300_000);
+        // Kept as the zstd frame `prepare_result` made, not compressed again.
+        assert!(matches!(
+            store.stored_result("t", "j119").await.unwrap(),
+            Some(StoredResult::Zstd(_))
+        ));
         drop(store);
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -115,14 +115,24 @@ pub trait JobStore: Send + Sync + 'static {
     /// Records progress of (id, attempt); false when fenced out.
     async fn progress(&self, id: &str, attempt: i64, progress: &JobProgress) -> StoreResult<bool>;
 
-    /// running → succeeded with its result, fenced on the attempt.
+    /// running → succeeded with its result, fenced on the attempt. The result is best
+    /// given as [`JobStore::prepare_result`] made it; any other form is converted here.
     async fn complete(
         &self,
         id: &str,
         attempt: i64,
-        result: &str,
+        result: StoredResult,
         progress: &JobProgress,
     ) -> StoreResult<bool>;
+
+    /// A result document in the form this backend writes it (SQLite: a zstd frame), made
+    /// by the caller's thread: a worker calls it on the blocking thread that computed the
+    /// document, while its text is still in that core's cache, instead of handing it to
+    /// another thread to compress. If the form cannot be made, the text is returned and
+    /// [`JobStore::complete`] tries again, reporting what fails.
+    fn prepare_result(&self, json: String) -> StoredResult {
+        StoredResult::Text(json)
+    }
 
     /// running → failed, fenced on the attempt.
     async fn fail(&self, id: &str, attempt: i64, error: &JobError) -> StoreResult<bool>;

@@ -340,10 +340,15 @@ impl Runtime {
             })),
         };
         let span = tracing::Span::current();
+        let writer = store.clone();
         let mut task = tokio::task::spawn_blocking(move || {
             let _enter = span.enter();
-            job.run(&control)
-                .map(|doc| doc.to_json(job.cost().result_bytes))
+            // The document in the store's form (compressed, for SQLite) on this thread,
+            // while its text is in this core's cache.
+            job.run(&control).map(|doc| {
+                doc.to_json(job.cost().result_bytes)
+                    .map(|json| writer.prepare_result(json))
+            })
         });
         let deadline = started + self.config.job_timeout;
         let mut shutdown = self.shutdown.subscribe();
@@ -414,7 +419,7 @@ impl Runtime {
                 };
                 let this = self.clone();
                 let store_result = async move {
-                    match this.store.complete(&id, attempt, &result, &progress).await {
+                    match this.store.complete(&id, attempt, result, &progress).await {
                         Ok(true) => {
                             tracing::info!(elapsed_ms, "job succeeded");
                             this.publish(&id, Status::Succeeded, progress);

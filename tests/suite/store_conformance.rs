@@ -229,7 +229,12 @@ async fn insert_get_list_and_tenants(backend: &Backend) {
     assert!(store.result("t", "a").await.unwrap().is_none());
     assert!(
         store
-            .complete("a", 1, "{\"ok\":1}", &progress(100))
+            .complete(
+                "a",
+                1,
+                store.prepare_result("{\"ok\":1}".into()),
+                &progress(100)
+            )
             .await
             .unwrap()
     );
@@ -399,7 +404,7 @@ async fn a_stale_attempt_changes_nothing(backend: &Backend) {
     assert!(!store.progress("s", 1, &p).await.unwrap());
     assert!(
         !store
-            .complete("s", 1, "{\"stale\":true}", &p)
+            .complete("s", 1, StoredResult::Text("{\"stale\":true}".into()), &p)
             .await
             .unwrap()
     );
@@ -416,7 +421,7 @@ async fn a_stale_attempt_changes_nothing(backend: &Backend) {
     assert_eq!(store.get("t", "s").await.unwrap().unwrap().progress, p);
     assert!(
         store
-            .complete("s", 2, "{\"fresh\":true}", &p)
+            .complete("s", 2, StoredResult::Text("{\"fresh\":true}".into()), &p)
             .await
             .unwrap()
     );
@@ -531,7 +536,12 @@ async fn pruning_keeps_unfinished_jobs(backend: &Backend) {
     }
     let c = store.claim("w", 60_000).await.unwrap().unwrap();
     store
-        .complete(&c.id, c.attempt, "{}", &progress(1))
+        .complete(
+            &c.id,
+            c.attempt,
+            StoredResult::Text("{}".into()),
+            &progress(1),
+        )
         .await
         .unwrap();
     let c = store.claim("w", 60_000).await.unwrap().unwrap();
@@ -609,7 +619,12 @@ async fn documents_are_kept_per_tenant(backend: &Backend) {
     assert_eq!(c.document, "{\"doc\": \"d\"}");
     assert!(
         store
-            .complete(&c.id, c.attempt, "{}", &progress(100))
+            .complete(
+                &c.id,
+                c.attempt,
+                StoredResult::Text("{}".into()),
+                &progress(100)
+            )
             .await
             .unwrap()
     );
