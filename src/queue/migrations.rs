@@ -31,6 +31,10 @@ const SQLITE: &[File] = &[
         "0004_job_name.sql",
         include_str!("../../migrations/sqlite/0004_job_name.sql"),
     ),
+    (
+        "0005_name_before_result.sql",
+        include_str!("../../migrations/sqlite/0005_name_before_result.sql"),
+    ),
 ];
 
 const POSTGRES: &[File] = &[

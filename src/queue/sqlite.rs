@@ -234,6 +234,12 @@ impl SqliteStore {
         let options = options.pragma("wal_autocheckpoint", "0");
         let pool = pool_of(8, options.clone()).await?;
         super::migrations::sqlite().run(&pool).await?;
+        // A migration that rebuilt a table (0005) left its copy in the WAL, which nothing
+        // would checkpoint before a thousand more pages are written; an empty WAL costs
+        // one call. A reader elsewhere can make it copy less, which is not an error.
+        sqlx::query("PRAGMA wal_checkpoint(TRUNCATE)")
+            .execute(&pool)
+            .await?;
         let worker = pool_of(4, options.synchronous(SqliteSynchronous::Normal)).await?;
         Ok(SqliteStore::with_pools(pool, worker, Some(wal)))
     }
