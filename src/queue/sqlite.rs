@@ -154,7 +154,7 @@ fn pages(bytes: usize) -> u64 {
 /// go on; then a second one, holding the write turn, copies the few frames they wrote
 /// meanwhile. Only a checkpoint that has copied every frame lets the next writer start
 /// the WAL over from its beginning: without the second, the WAL of a busy service never
-/// stops growing (600 MB after 4 000 jobs, against 4 MB).
+/// stops growing (605 MB after 4 000 jobs at saturation, against 9 MB with it).
 struct Checkpoints {
     /// The pool the checkpoint takes a connection from.
     pool: SqlitePool,
